@@ -1,0 +1,95 @@
+# Paper §6, Fig. 9/10: the robot presses the screws of its heavy end-effector against the wheel
+# hub and misses the threaded holes, so the tool tip is in real point-surface contact.
+#
+# Axis convention (paper §5, footnote 5): the sensor's main axis is x and points down along the
+# hanging tool; the tool presses along the sensor/tcp z axis (horizontally, into the hub); the
+# tilt β of Fig. 10 is the rotation about y. Units are SI (m, rad, N, N m, kg, s).
+name: point_surface
+description: Pressing against the wheel hub, missing the threaded holes (paper Fig. 9/10).
+seed: 1
+
+robot:
+  urdf: ../robots/kr210_r2700.urdf   # KR 210 R2700-class arm (kinematics from KUKA's data sheet)
+  flange_frame: flange
+  mode: servo                        # finite-bandwidth joint servo, not an ideal robot
+  servo:
+    bandwidth: 12.0                  # Hz: a stiff industrial position loop (5-20 Hz typical)
+    damping_ratio: 1.0               # critically damped joints, no overshoot of the arm itself
+    feedforward: true                # the robot controller knows its payload (RNEA)
+  ik_seed: [0.0, 0.3, 0.4, 0.0, 0.87, 0.0]   # elbow up, flange facing down (tool hangs, Fig. 1)
+
+tool:
+  mass: 60.0                         # kg: five power screwdrivers on a frame, "heavy" (Fig. 1, 8)
+  center_of_mass: [0.22, 0.0, 0.08]  # m: 22 cm below the sensor, a little toward the hub
+  inertia: [1.81, 1.41, 1.625, 0.0, 0.0, 0.0]  # kg m²: a 0.35 x 0.45 x 0.40 m box of 60 kg
+  tcp_offset: [0.35, 0.0, 0.20]      # d = ˢp_a: screw tip 35 cm down, 20 cm ahead (dy = 0, §4.1)
+  tcp_rotation: [0.0, 0.0, 0.0]      # ˢR_a = I, as the paper's §4 assumes (footnote 3)
+
+sensor:
+  flange_to_sensor:                  # ᶠT_s: sensor 8 cm below the flange, its x on the flange z
+    position: [0.0, 0.0, 0.08]
+    rotvec: [0.0, -1.5707963267948966, 0.0]
+  # §5 large-scale sensor: 2 x 3 springs on r = 0.2 m with sx = 3.0e5 N/m (1/6 of 3.6 kN at the
+  # 2 mm range, eq. 31) and syz = 1.5e5 N/m, in parallel with two measurement units in series
+  # (300 N/mm and 7 N m/° each, 15 N m/° about the main axis):
+  #   kx = 6 sx + 1.5e5, ky = kz = 6 syz + 1.5e5                            (31)-(33)
+  #   kα = 6 r² syz + 430, kβ = kγ = 3 r² sx + 200                          (34)-(36)
+  # A 100 N push with the 0.35 m lever tilts the sensor by about 1 mrad, as in §6.
+  stiffness_diagonal: [1.95e6, 1.05e6, 1.05e6, 3.643e4, 3.62e4, 3.62e4]
+  damping_diagonal: [1000.0, 800.0, 800.0, 30.0, 40.0, 40.0]  # elastomer springs: ζ ≈ 0.05
+  range: [2.0e-3, 2.0e-3, 2.0e-3, 0.0349, 0.0349, 0.0349]     # ±2 mm, ±2°: twice one unit
+  noise_std: [1.0e-6, 1.0e-6, 1.0e-6, 1.0e-5, 1.0e-5, 1.0e-5]  # 1 µm, 10 µrad deflection noise
+  bias: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+  quantization: [0.5e-6, 0.5e-6, 0.5e-6, 5.0e-6, 5.0e-6, 5.0e-6]
+  latency: 0.0                       # s: read in the same interface cycle
+  housing_mass: 25.0                 # kg: steel flanges, springs and the two units
+
+contact:
+  type: point_surface                # the screws touch the hub face between the holes
+  stiffness: 1.0e7                   # N/m: steel screw tip on the cast hub
+  damping: 2000.0                    # N s/m
+  friction:
+    coefficient: 0.1                 # painted hub, "small friction" (§4)
+    stick_stiffness: 2.0e6           # N/m: micro-slip before sliding
+    stick_damping: 2000.0
+  object:
+    offset: {position: [0.0, 0.0, 0.0], rotvec: [0.0, 0.0, 0.0]}  # hub face at the goal pose
+    stiffness: 2.0e6                 # N/m: the car body yields on its suspension (§6)
+    damping: 3000.0
+    mass: 300.0                      # kg: share of the car body moving with the hub
+
+interface:
+  period: 0.010                      # T0 = 10 ms (§1, §2)
+  latency_cycles: 1                  # a segment is used one cycle after it was computed
+  horizon_cycles: 8                  # predictive segment of 80 ms, several servo time constants
+
+controller:
+  desired_wrench: [0.0, 0.0, 100.0, 0.0, 0.0, 0.0]  # press 100 N along tcp z, no torque
+  compliance_model: tcp_decoupled    # (5)-(6) with the tcp's Cp, Cφ (lever arm included)
+  contact_model: full                # (7) upper row: all 6 DOF taken from the sensor
+  filter_time_constant: 0.15         # s: smoothing of the desired pose (outer-loop bandwidth)
+  contact_threshold: 20.0            # N: end of the approach
+  force_ramp_time: 0.5               # s: from touch to the full desired force
+  force_feedforward: false           # 100 N is far below the robot's loads (§2.1)
+  stage: none                        # no compensation: the drift of §4 shows
+  tare:
+    duration: 0.2                    # s: average the tool weight while the robot stands still
+    gravity_model: true
+
+task:
+  duration: 12.0                     # s: the time axis of Fig. 9-12
+  goal_pose:                         # programmed tcp pose at the hub, world frame
+    position: [1.85, 0.0, 0.45]
+    rotvec: [0.0, 1.5707963267948966, 0.0]   # tcp x down, tcp z toward the hub (world +x)
+  approach:
+    distance: 0.003                  # m: start 3 mm before the hub
+    speed: 0.01                      # m/s: slow approach
+    overtravel: 0.005                # m: the path would go 5 mm into the hub
+
+plant:
+  step: 0.001                        # s: 1 kHz servo and plant step
+  substeps: 1
+  gravity: [0.0, 0.0, -9.81]
+
+logging:
+  plant_decimation: 1                # keep every plant sample

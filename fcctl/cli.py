@@ -1,0 +1,83 @@
+"""Command-line interface: parse, call one library function, map exceptions to exit codes.
+
+Exit codes: 0 success, 2 bad input (with file:line:col for YAML), 1 failed or interrupted run.
+Heavy modules (pinocchio, matplotlib, filterpy) are imported inside the commands that need
+them, so that `fcctl --help` and `fcctl validate` answer quickly.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, NoReturn, TypeVar
+
+import typer
+
+from fcctl.errors import ConfigError, FcctlError, RunInterrupted, SimulationError
+
+app = typer.Typer(
+    name="fcctl",
+    help="Explicit force control of position-controlled robots with a compliant sensor.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+T = TypeVar("T")
+
+
+@app.callback()
+def _root() -> None:
+    """Explicit force control of position-controlled robots with a compliant sensor."""
+
+
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        help="Override a config field, e.g. --set controller.stage=4.2 (repeatable; YAML values).",
+        metavar="PATH=VALUE",
+    ),
+]
+
+
+def _fail(code: int, message: str) -> NoReturn:
+    typer.echo(message, err=True)
+    raise typer.Exit(code)
+
+
+def guarded(action: Callable[[], T]) -> T:
+    """Run `action`, turning fcctl's exceptions into messages and exit codes."""
+    try:
+        return action()
+    except ConfigError as exc:
+        _fail(2, "\n".join(f"error: {p}" for p in exc.problems))
+    except (SimulationError, RunInterrupted) as exc:
+        _fail(1, f"run failed: {exc}")
+    except FcctlError as exc:
+        _fail(1, f"error: {exc}")
+
+
+@app.command()
+def validate(
+    config: Annotated[
+        Path | None,
+        typer.Argument(help="Experiment YAML; default: the paper's point-surface experiment."),
+    ] = None,
+    set_: SetOption = None,
+) -> None:
+    """Validate a config and print it fully resolved (every default written out)."""
+    from fcctl.config import load_experiment, resolved_yaml
+
+    loaded = guarded(lambda: load_experiment(config, set_ or []))
+    typer.echo(resolved_yaml(loaded.config), nl=False)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    try:
+        app()
+    except KeyboardInterrupt:  # Ctrl-C outside a run (a run handles its own signals)
+        typer.echo("interrupted", err=True)
+        sys.exit(1)

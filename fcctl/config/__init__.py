@@ -1,0 +1,122 @@
+"""Configuration: models, located loading, and the resolved form written into run directories."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import TypeAdapter, ValidationError
+
+from fcctl.config.loader import (
+    DEFAULT_EXPERIMENT,
+    YamlDocument,
+    apply_overrides,
+    dump_yaml,
+    read_yaml,
+    resolve_file,
+    shipped_configs,
+    validate,
+)
+from fcctl.config.models import (
+    STAGES,
+    ExperimentConfig,
+    Matrix6,
+    PositiveVec6,
+    Stage,
+    check_stiffness_matrix,
+    cross_field_problems,
+)
+from fcctl.errors import ConfigError, Problem
+
+__all__ = [
+    "STAGES",
+    "ExperimentConfig",
+    "LoadedExperiment",
+    "Stage",
+    "load_experiment",
+    "resolved_yaml",
+]
+
+
+@dataclass(frozen=True)
+class LoadedExperiment:
+    """A validated experiment config with every file reference resolved to an absolute path."""
+
+    config: ExperimentConfig
+    source: str
+
+
+def load_experiment(
+    path: str | Path | None = None, overrides: Sequence[str] = ()
+) -> LoadedExperiment:
+    """Load, override, validate and resolve an experiment config.
+
+    Args:
+        path: YAML file; None loads the paper's point-surface experiment shipped in the package.
+        overrides: `dotted.path=value` strings, applied before validation.
+
+    Raises:
+        ConfigError: with `file:line:col: dotted.path: message` for every problem.
+    """
+    if path is None:
+        path = shipped_configs() / DEFAULT_EXPERIMENT
+    doc = read_yaml(path)
+    apply_overrides(doc, overrides)
+    config = validate(doc, ExperimentConfig)
+    problems = []
+    for dotted, message in cross_field_problems(config):
+        location, _ = doc.locate(tuple(dotted.split(".")))
+        problems.append(Problem(location, dotted, message))
+    if problems:
+        raise ConfigError(problems)
+    return LoadedExperiment(_resolve_files(config, doc), doc.source)
+
+
+def _resolve_files(config: ExperimentConfig, doc: YamlDocument) -> ExperimentConfig:
+    urdf = resolve_file(doc, config.robot.urdf, ("robot", "urdf"))
+    robot = config.robot.model_copy(update={"urdf": str(urdf)})
+    sensor = config.sensor
+    if sensor.design is not None:
+        design_path = resolve_file(doc, sensor.design, ("sensor", "design"))
+        stiffness, design_range = _read_sensor_design(design_path)
+        update: dict[str, Any] = {"stiffness_matrix": stiffness, "design": None}
+        sensor_doc = doc.data.get("sensor", {}) if hasattr(doc.data, "get") else {}
+        if design_range is not None and "range" not in sensor_doc:
+            update["range"] = design_range
+        sensor = sensor.model_copy(update=update)
+    return config.model_copy(update={"robot": robot, "sensor": sensor})
+
+
+def _read_sensor_design(path: Path) -> tuple[Matrix6, tuple[float, ...] | None]:
+    """Stiffness (and range, when given) from a `fcctl design-sensor` result."""
+    doc = read_yaml(path)
+    data = doc.data
+    if "stiffness_matrix" not in data:
+        raise ConfigError.single(
+            str(path), "sensor design has no key 'stiffness_matrix'", line=1, column=1
+        )
+    problems = []
+    try:
+        matrix = TypeAdapter(Matrix6).validate_python(data["stiffness_matrix"])
+        check_stiffness_matrix(np.array(matrix))
+    except (ValidationError, ValueError) as exc:
+        location, dotted = doc.locate(("stiffness_matrix",))
+        problems.append(Problem(location, dotted, str(exc).splitlines()[0]))
+    design_range = None
+    if "range" in data:
+        try:
+            design_range = TypeAdapter(PositiveVec6).validate_python(data["range"])
+        except ValidationError as exc:
+            location, dotted = doc.locate(("range",))
+            problems.append(Problem(location, dotted, str(exc).splitlines()[0]))
+    if problems:
+        raise ConfigError(problems)
+    return matrix, design_range
+
+
+def resolved_yaml(config: ExperimentConfig) -> str:
+    """The fully resolved config, every default written out, as YAML text."""
+    return dump_yaml(config.model_dump(mode="json"))

@@ -1,0 +1,232 @@
+"""Load YAML configs with ruamel.yaml and validate them with pydantic, keeping locations.
+
+Every problem is reported as `file:line:col: dotted.path: message`: ruamel's round-trip
+loader remembers where each key and value stands, and pydantic's error `loc` is walked
+through that tree. Overrides given as `--set a.b=value` are located at the override itself.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, TypeVar
+
+from pydantic import BaseModel, ValidationError
+from ruamel.yaml import YAML
+from ruamel.yaml.comments import CommentedMap, CommentedSeq
+from ruamel.yaml.error import MarkedYAMLError, YAMLError
+
+from fcctl.errors import ConfigError, Location, Problem
+
+ModelT = TypeVar("ModelT", bound=BaseModel)
+
+PathKey = tuple[str | int, ...]
+
+
+def shipped_configs() -> Path:
+    """Directory of the configs shipped inside the package (`configs/` of the repository)."""
+    return Path(str(resources.files("fcctl") / "configs"))
+
+
+DEFAULT_EXPERIMENT = "paper/point_surface.yaml"
+
+
+@dataclass
+class YamlDocument:
+    """A parsed YAML document that still knows where every node came from."""
+
+    source: str
+    data: Any
+    overrides: dict[PathKey, str] = field(default_factory=dict)
+
+    @property
+    def directory(self) -> Path:
+        return Path(self.source).resolve().parent
+
+    def locate(self, loc: Sequence[str | int], *, at_key: bool = False) -> tuple[Location, str]:
+        """Location and dotted path for a pydantic error `loc` (or any key path).
+
+        Points at the value, or at the key itself when `at_key` (unknown keys).
+        """
+        keys = [k for k in loc if isinstance(k, str | int)]
+        for n in range(len(keys), 0, -1):
+            if tuple(keys[:n]) in self.overrides:
+                return Location(f"--set {self.overrides[tuple(keys[:n])]}"), _dotted(keys)
+        node = self.data
+        line, col = 0, 0
+        if isinstance(node, CommentedMap | CommentedSeq):
+            line, col = node.lc.line, node.lc.col
+        used: list[str | int] = []
+        for key in keys:
+            if isinstance(node, CommentedMap) and isinstance(key, str) and key in node:
+                line, col = node.lc.key(key)
+                child = node[key]
+                if not isinstance(child, CommentedMap | CommentedSeq) and not at_key:
+                    line, col = node.lc.value(key)
+                node = child
+            elif isinstance(node, CommentedSeq) and isinstance(key, int) and 0 <= key < len(node):
+                line, col = node.lc.item(key)
+                node = node[key]
+            elif isinstance(key, str) and not _is_field_name(key):
+                continue  # pydantic's union / function tags, not part of the document
+            else:
+                used.append(key)
+                break  # missing key: point at its parent mapping
+            used.append(key)
+        return Location(self.source, line + 1, col + 1), _dotted(keys)
+
+
+def _is_field_name(key: str) -> bool:
+    return key.isidentifier() and not key[:1].isupper()
+
+
+def _dotted(keys: Iterable[str | int]) -> str:
+    return ".".join(str(k) for k in keys)
+
+
+def _yaml() -> YAML:
+    yaml = YAML(typ="rt")
+    yaml.allow_duplicate_keys = False
+    return yaml
+
+
+def read_yaml(path: str | Path) -> YamlDocument:
+    """Parse a YAML file; missing files and syntax errors become a located ConfigError."""
+    source = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError.single(source, "no such file") from None
+    except IsADirectoryError:
+        raise ConfigError.single(source, "is a directory, expected a YAML file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError.single(source, f"cannot read: {exc}") from None
+    return parse_yaml(text, source)
+
+
+def parse_yaml(text: str, source: str) -> YamlDocument:
+    """Parse YAML text; `source` names it in messages."""
+    try:
+        data = _yaml().load(text)
+    except MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        problem = " ".join(str(p) for p in (exc.context, exc.problem) if p) or str(exc)
+        line = mark.line + 1 if mark is not None else None
+        column = mark.column + 1 if mark is not None else None
+        raise ConfigError.single(
+            source, f"YAML syntax: {problem}", line=line, column=column
+        ) from None
+    except YAMLError as exc:
+        raise ConfigError.single(source, f"YAML: {exc}") from None
+    if data is None:
+        data = CommentedMap()
+    if not isinstance(data, CommentedMap):
+        raise ConfigError.single(
+            source, "the document must be a mapping of sections", line=1, column=1
+        )
+    return YamlDocument(source, data)
+
+
+def apply_overrides(doc: YamlDocument, overrides: Sequence[str]) -> None:
+    """Apply `a.b.c=value` overrides in place; `value` is parsed as a YAML flow value."""
+    for text in overrides:
+        where = Location(f"--set {text}")
+        key, sep, raw = text.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ConfigError([Problem(where, "", "expected PATH=VALUE, e.g. seed=3")])
+        try:
+            value = _yaml().load(io.StringIO(raw)) if raw.strip() else None
+        except YAMLError as exc:
+            raise ConfigError([Problem(where, key, f"value is not valid YAML: {exc}")]) from None
+        parts: list[str | int] = [int(p) if p.isdigit() else p for p in key.split(".")]
+        node = doc.data
+        for i, part in enumerate(parts[:-1]):
+            nxt = parts[i + 1]
+            if isinstance(node, CommentedSeq) and isinstance(part, int):
+                if part >= len(node):
+                    raise ConfigError(
+                        [Problem(where, _dotted(parts[: i + 1]), "index out of range")]
+                    )
+                node = node[part]
+                continue
+            if not isinstance(node, CommentedMap):
+                raise ConfigError([Problem(where, _dotted(parts[:i]), "is not a section")])
+            if part not in node or node[part] is None:
+                node[part] = CommentedSeq() if isinstance(nxt, int) else CommentedMap()
+            node = node[part]
+        last = parts[-1]
+        in_list = isinstance(node, CommentedSeq) and isinstance(last, int) and last < len(node)
+        if in_list or isinstance(node, CommentedMap):
+            node[last] = value
+        else:
+            raise ConfigError([Problem(where, _dotted(parts[:-1]), "is not a section")])
+        doc.overrides[tuple(parts)] = text
+
+
+def validate(doc: YamlDocument, model: type[ModelT]) -> ModelT:
+    """Validate a document against a pydantic model; every error is located."""
+    try:
+        return model.model_validate(_plain(doc.data))
+    except ValidationError as exc:
+        problems = []
+        for err in exc.errors(include_url=False):
+            location, path = doc.locate(err["loc"], at_key=err["type"] == "extra_forbidden")
+            problems.append(Problem(location, path, _message(err)))
+        raise ConfigError(problems) from None
+
+
+def _message(err: Any) -> str:
+    msg = str(err["msg"])
+    if err["type"] == "extra_forbidden":
+        return "unknown key (not a field of this section)"
+    if err["type"] == "missing":
+        return "required field is missing"
+    msg = msg.removeprefix("Value error, ")
+    if "input" in err and err["type"] not in {"missing"}:
+        shown = repr(err["input"])
+        if len(shown) <= 60 and not isinstance(err["input"], dict | list):
+            msg += f" (got {shown})"
+    return msg
+
+
+def _plain(node: Any) -> Any:
+    """ruamel's commented containers as plain dict / list, for pydantic."""
+    if isinstance(node, dict):
+        return {str(k) if not isinstance(k, str) else k: _plain(v) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_plain(v) for v in node]
+    return node
+
+
+def resolve_file(doc: YamlDocument, value: str, path: PathKey) -> Path:
+    """A file named in a config: absolute, relative to the config, or a shipped one."""
+    candidate = Path(value).expanduser()
+    options = (
+        [candidate]
+        if candidate.is_absolute()
+        else [
+            doc.directory / candidate,
+            shipped_configs() / candidate,
+        ]
+    )
+    for option in options:
+        if option.is_file():
+            return option.resolve()
+    location, dotted = doc.locate(path)
+    tried = ", ".join(str(o) for o in options)
+    raise ConfigError([Problem(location, dotted, f"file not found: {value} (tried {tried})")])
+
+
+def dump_yaml(data: Any) -> str:
+    """Plain data as block-style YAML text."""
+    yaml = YAML(typ="safe", pure=True)
+    yaml.default_flow_style = None
+    yaml.width = 100
+    yaml.representer.sort_base_mapping_type_on_output = False  # keep the models' field order
+    stream = io.StringIO()
+    yaml.dump(data, stream)
+    return stream.getvalue()

@@ -1,0 +1,86 @@
+"""Exceptions raised by the fcctl library.
+
+The library never prints and never exits; `fcctl.cli` maps these to messages and exit codes
+(2 for bad input, 1 for a failed run), as rosbags' CLI maps its converter errors.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Location:
+    """Where a value came from: a YAML file position (1-based) or a command-line override."""
+
+    source: str
+    line: int | None = None
+    column: int | None = None
+
+    def __str__(self) -> str:
+        if self.line is None:
+            return self.source
+        return f"{self.source}:{self.line}:{self.column or 1}"
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One located problem in an input file."""
+
+    location: Location
+    path: str
+    message: str
+
+    def __str__(self) -> str:
+        where = f"{self.path}: " if self.path else ""
+        return f"{self.location}: {where}{self.message}"
+
+
+class FcctlError(Exception):
+    """Base class of all errors fcctl raises on purpose."""
+
+
+class ConfigError(FcctlError):
+    """Bad input: a config or spec that cannot be loaded or validated (CLI exit code 2).
+
+    Every problem carries `file:line:col` and the dotted path of the offending field.
+    """
+
+    def __init__(self, problems: list[Problem]) -> None:
+        self.problems = list(problems)
+        super().__init__("\n".join(str(p) for p in self.problems))
+
+    @classmethod
+    def single(
+        cls,
+        source: str,
+        message: str,
+        path: str = "",
+        line: int | None = None,
+        column: int | None = None,
+    ) -> ConfigError:
+        return cls([Problem(Location(source, line, column), path, message)])
+
+
+class SimulationError(FcctlError):
+    """A run that failed: diverging integration, a non-finite state (CLI exit code 1).
+
+    Attributes:
+        time: simulation time [s] at which the failure was detected.
+        quantity: name of the quantity that went out of bounds.
+    """
+
+    def __init__(self, message: str, *, time: float, quantity: str) -> None:
+        self.time = time
+        self.quantity = quantity
+        super().__init__(f"t = {time:.4f} s: {quantity}: {message}")
+
+
+class RunInterrupted(FcctlError):
+    """A run stopped by SIGINT or SIGTERM before it finished (CLI exit code 1)."""
+
+    def __init__(self, signal_name: str, time: float | None = None) -> None:
+        self.signal_name = signal_name
+        self.time = time
+        at = f" at t = {time:.4f} s" if time is not None else ""
+        super().__init__(f"interrupted by {signal_name}{at}")

@@ -1,0 +1,132 @@
+"""Loading configs: located errors, overrides, resolved output."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from fcctl.config import load_experiment, resolved_yaml
+from fcctl.config.loader import parse_yaml, validate
+from fcctl.config.models import ExperimentConfig
+from fcctl.errors import ConfigError
+
+
+def _errors(text: str, tmp_path: Path) -> list[str]:
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as info:
+        load_experiment(path)
+    return [str(p) for p in info.value.problems]
+
+
+def _edit(point_surface_path: Path, old: str, new: str) -> str:
+    text = point_surface_path.read_text()
+    assert old in text
+    return text.replace(old, new, 1)
+
+
+def test_shipped_default_loads() -> None:
+    loaded = load_experiment(None)
+    assert loaded.config.name == "point_surface"
+    assert Path(loaded.config.robot.urdf).is_absolute()
+
+
+def test_wrong_type_is_located_at_the_value(point_surface_path: Path, tmp_path: Path) -> None:
+    text = _edit(point_surface_path, "  mass: 60.0 ", "  mass: sixty ")
+    line = next(i for i, s in enumerate(text.splitlines(), 1) if "mass: sixty" in s)
+    (msg,) = _errors(text, tmp_path)
+    assert msg.startswith(f"{tmp_path / 'bad.yaml'}:{line}:9: tool.mass: ")
+    assert "valid number" in msg and "'sixty'" in msg
+
+
+def test_unknown_key_is_located_at_the_key(point_surface_path: Path, tmp_path: Path) -> None:
+    text = _edit(
+        point_surface_path, "  flange_frame: flange\n", "  flange_frame: flange\n  colour: red\n"
+    )
+    line = next(i for i, s in enumerate(text.splitlines(), 1) if "colour: red" in s)
+    (msg,) = _errors(text, tmp_path)
+    expected = "robot.colour: unknown key (not a field of this section)"
+    assert msg == f"{tmp_path / 'bad.yaml'}:{line}:3: {expected}"
+
+
+def test_missing_key_points_at_its_section(point_surface_path: Path, tmp_path: Path) -> None:
+    text = "\n".join(
+        s
+        for s in point_surface_path.read_text().splitlines()
+        if not s.startswith("  desired_wrench")
+    )
+    line = next(i for i, s in enumerate(text.splitlines(), 1) if s.startswith("controller:"))
+    (msg,) = _errors(text, tmp_path)
+    assert (
+        msg
+        == f"{tmp_path / 'bad.yaml'}:{line}:1: controller.desired_wrench: required field is missing"
+    )
+
+
+def test_out_of_range_value_and_sequence_item(point_surface_path: Path, tmp_path: Path) -> None:
+    text = _edit(
+        point_surface_path, "range: [2.0e-3, 2.0e-3, 2.0e-3,", "range: [2.0e-3, -2.0e-3, 2.0e-3,"
+    )
+    (msg,) = _errors(text, tmp_path)
+    assert ": sensor.range.1: Input should be greater than 0 (got -0.002)" in msg
+
+
+def test_several_errors_are_all_reported(point_surface_path: Path, tmp_path: Path) -> None:
+    text = _edit(point_surface_path, "  mass: 60.0 ", "  mass: -3 ")
+    text = text.replace("  period: 0.010 ", "  period: zero ", 1)
+    msgs = _errors(text, tmp_path)
+    assert [m.split(": ")[1] for m in msgs] == ["tool.mass", "interface.period"]
+
+
+def test_yaml_syntax_error_has_line_and_column(tmp_path: Path) -> None:
+    (msg,) = _errors("seed: 1\ntool: {mass: [1,\n", tmp_path)
+    assert msg.startswith(f"{tmp_path / 'bad.yaml'}:3:1: YAML syntax:")
+
+
+def test_duplicate_key_is_an_error(tmp_path: Path) -> None:
+    (msg,) = _errors("seed: 1\nseed: 2\n", tmp_path)
+    assert ":2:1: YAML syntax:" in msg and "duplicate" in msg
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="no such file"):
+        load_experiment(tmp_path / "nope.yaml")
+
+
+def test_missing_urdf_is_located(point_surface_path: Path, tmp_path: Path) -> None:
+    text = _edit(point_surface_path, "../robots/kr210_r2700.urdf", "missing.urdf")
+    (msg,) = _errors(text, tmp_path)
+    assert ": robot.urdf: file not found: missing.urdf" in msg
+
+
+def test_cross_field_check_is_located(point_surface_path: Path, tmp_path: Path) -> None:
+    text = _edit(point_surface_path, "  period: 0.010 ", "  period: 0.0105 ")
+    line = next(i for i, s in enumerate(text.splitlines(), 1) if "period: 0.0105" in s)
+    (msg,) = _errors(text, tmp_path)
+    assert msg.startswith(
+        f"{tmp_path / 'bad.yaml'}:{line}:11: interface.period: must be a whole multiple"
+    )
+
+
+def test_overrides_change_values_and_are_located() -> None:
+    loaded = load_experiment(
+        None, ["controller.stage=4.2", "seed=7", "tool.center_of_mass=[0.1, 0, 0]"]
+    )
+    assert loaded.config.controller.stage == "4.2"
+    assert loaded.config.seed == 7
+    assert loaded.config.tool.center_of_mass == (0.1, 0.0, 0.0)
+    with pytest.raises(ConfigError) as info:
+        load_experiment(None, ["interface.latency_cycles=9"])
+    assert str(info.value.problems[0]).startswith(
+        "--set interface.latency_cycles=9: interface.latency_cycles: (9) must be shorter"
+    )
+    with pytest.raises(ConfigError, match="expected PATH=VALUE"):
+        load_experiment(None, ["seed"])
+
+
+def test_resolved_yaml_round_trips() -> None:
+    config = load_experiment(None).config
+    again = validate(parse_yaml(resolved_yaml(config), "resolved"), ExperimentConfig)
+    assert again == config
+    assert "filter_time_constant: 0.15" in resolved_yaml(config)
