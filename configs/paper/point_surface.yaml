@@ -13,9 +13,12 @@ robot:
   flange_frame: flange
   mode: servo                        # finite-bandwidth joint servo, not an ideal robot
   servo:
+    type: pid                        # integrating position loop: no static error under load
     bandwidth: 12.0                  # Hz: a stiff industrial position loop (5-20 Hz typical)
-    damping_ratio: 1.0               # critically damped joints, no overshoot of the arm itself
     feedforward: true                # the robot controller knows its payload (RNEA)
+  # Reflected rotor inertia J_m·n² of the drives (not in a URDF): 2-4 kW servo motors behind
+  # gears of ratio 100-200. At the wrist it dominates the link inertia, as on real robots.
+  armature: [60.0, 60.0, 30.0, 3.0, 3.0, 2.0]
   ik_seed: [0.0, 0.3, 0.4, 0.0, 0.87, 0.0]   # elbow up, flange facing down (tool hangs, Fig. 1)
 
 tool:
@@ -65,7 +68,7 @@ interface:
 
 controller:
   desired_wrench: [0.0, 0.0, 100.0, 0.0, 0.0, 0.0]  # press 100 N along tcp z, no torque
-  compliance_model: tcp_decoupled    # (5)-(6) with the tcp's Cp, Cφ (lever arm included)
+  compliance_model: tcp_diagonal     # (5)-(6), per-axis compliances at the tcp (lever included)
   contact_model: full                # (7) upper row: all 6 DOF taken from the sensor
   filter_time_constant: 0.15         # s: smoothing of the desired pose (outer-loop bandwidth)
   contact_threshold: 20.0            # N: end of the approach

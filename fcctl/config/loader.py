@@ -41,6 +41,10 @@ class YamlDocument:
     source: str
     data: Any
     overrides: dict[PathKey, str] = field(default_factory=dict)
+    # With `extends:`, nodes come from several files: the file of each container, and of each
+    # key that a derived file set inside a container of its base.
+    sources: dict[int, str] = field(default_factory=dict)
+    key_sources: dict[tuple[int, str], str] = field(default_factory=dict)
 
     @property
     def directory(self) -> Path:
@@ -57,17 +61,20 @@ class YamlDocument:
                 return Location(f"--set {self.overrides[tuple(keys[:n])]}"), _dotted(keys)
         node = self.data
         line, col = 0, 0
+        source = self.sources.get(id(node), self.source)
         if isinstance(node, CommentedMap | CommentedSeq):
             line, col = node.lc.line, node.lc.col
         used: list[str | int] = []
         for key in keys:
             if isinstance(node, CommentedMap) and isinstance(key, str) and key in node:
+                source = self.key_sources.get((id(node), key), self.sources.get(id(node), source))
                 line, col = node.lc.key(key)
                 child = node[key]
                 if not isinstance(child, CommentedMap | CommentedSeq) and not at_key:
                     line, col = node.lc.value(key)
                 node = child
             elif isinstance(node, CommentedSeq) and isinstance(key, int) and 0 <= key < len(node):
+                source = self.sources.get(id(node), source)
                 line, col = node.lc.item(key)
                 node = node[key]
             elif isinstance(key, str) and not _is_field_name(key):
@@ -76,7 +83,30 @@ class YamlDocument:
                 used.append(key)
                 break  # missing key: point at its parent mapping
             used.append(key)
-        return Location(self.source, line + 1, col + 1), _dotted(keys)
+        return Location(source, line + 1, col + 1), _dotted(keys)
+
+    def tag(self, node: Any, source: str) -> None:
+        """Record `source` as the file of every container under `node`."""
+        if isinstance(node, CommentedMap):
+            self.sources[id(node)] = source
+            for value in node.values():
+                self.tag(value, source)
+        elif isinstance(node, CommentedSeq):
+            self.sources[id(node)] = source
+            for value in node:
+                self.tag(value, source)
+
+    def merge_over(self, base: CommentedMap, derived: CommentedMap, source: str) -> None:
+        """Deep-merge `derived` (from file `source`) into `base`: mappings merge, the rest
+        (scalars, lists) replaces."""
+        for key, value in derived.items():
+            old = base.get(key)
+            if isinstance(old, CommentedMap) and isinstance(value, CommentedMap):
+                self.merge_over(old, value, source)
+                continue
+            base[key] = value
+            base.lc.data[key] = derived.lc.data[key]
+            self.key_sources[(id(base), key)] = source
 
 
 def _is_field_name(key: str) -> bool:
@@ -93,8 +123,12 @@ def _yaml() -> YAML:
     return yaml
 
 
-def read_yaml(path: str | Path) -> YamlDocument:
-    """Parse a YAML file; missing files and syntax errors become a located ConfigError."""
+def read_yaml(path: str | Path, *, chain: tuple[Path, ...] = ()) -> YamlDocument:
+    """Parse a YAML file; missing files and syntax errors become a located ConfigError.
+
+    A top-level `extends: PATH` (relative to the file) loads that file first and merges this
+    one over it; each value keeps the location of the file it was written in.
+    """
     source = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")
@@ -104,7 +138,31 @@ def read_yaml(path: str | Path) -> YamlDocument:
         raise ConfigError.single(source, "is a directory, expected a YAML file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError.single(source, f"cannot read: {exc}") from None
-    return parse_yaml(text, source)
+    doc = parse_yaml(text, source)
+    doc.tag(doc.data, source)
+    if "extends" not in doc.data:
+        return doc
+    base_name = doc.data["extends"]
+    line, col = doc.data.lc.value("extends")
+    if not isinstance(base_name, str):
+        raise ConfigError.single(
+            source, "extends: expected a file name", "extends", line + 1, col + 1
+        )
+    base_path = (Path(path).resolve().parent / base_name).resolve()
+    if base_path in chain or base_path == Path(path).resolve():
+        raise ConfigError.single(
+            source, f"extends: circular chain through {base_name}", "extends", line + 1, col + 1
+        )
+    if not base_path.is_file():
+        raise ConfigError.single(
+            source, f"extends: file not found: {base_path}", "extends", line + 1, col + 1
+        )
+    base = read_yaml(base_path, chain=(*chain, Path(path).resolve()))
+    del doc.data["extends"]
+    base.merge_over(base.data, doc.data, source)
+    base.sources.update(doc.sources)
+    base.source = source  # the file the user named; relative paths resolve against it
+    return base
 
 
 def parse_yaml(text: str, source: str) -> YamlDocument:
@@ -203,15 +261,15 @@ def _plain(node: Any) -> Any:
 
 
 def resolve_file(doc: YamlDocument, value: str, path: PathKey) -> Path:
-    """A file named in a config: absolute, relative to the config, or a shipped one."""
+    """A file named in a config: absolute, relative to the YAML file it is written in, or
+    relative to the shipped configs."""
     candidate = Path(value).expanduser()
+    written_in, _ = doc.locate(path)  # relative to the file the value was written in
+    here = Path(written_in.source).resolve().parent if written_in.line else doc.directory
     options = (
         [candidate]
         if candidate.is_absolute()
-        else [
-            doc.directory / candidate,
-            shipped_configs() / candidate,
-        ]
+        else [here / candidate, shipped_configs() / candidate]
     )
     for option in options:
         if option.is_file():

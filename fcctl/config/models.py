@@ -50,10 +50,17 @@ class PoseConfig(Model):
 
 
 class ServoConfig(Model):
-    """Joint position servo of the robot: PD on the interpolated command plus RNEA feed-forward."""
+    """Joint position servo of the robot on the interpolated command, plus RNEA feed-forward.
 
+    `pd`: Kp = M ω², Kd = 2ζ M ω (finite static stiffness: a contact force bends the pose).
+    `pid`: triple pole at ω, Kp = 3 M ω², Kd = 3 M ω, Ki = M ω³ (no static error, like the
+    integrating position/velocity cascade of an industrial drive). M: joint inertia incl. the
+    payload and the armature at the start pose.
+    """
+
+    type: Literal["pd", "pid"] = Field("pid", description="control law per joint")
     bandwidth: Positive = Field(12.0, description="closed-loop natural frequency per joint [Hz]")
-    damping_ratio: Positive = Field(1.0, description="closed-loop damping ratio per joint [-]")
+    damping_ratio: Positive = Field(1.0, description="pd only: damping ratio per joint [-]")
     feedforward: bool = Field(True, description="RNEA feed-forward of the commanded motion")
 
 
@@ -67,6 +74,9 @@ class RobotConfig(Model):
         "servo", description="servo: PD + feed-forward, finite bandwidth; ideal: x_a = x_d exactly"
     )
     servo: ServoConfig = ServoConfig()
+    armature: tuple[NonNegative, ...] | None = Field(
+        None, description="reflected motor inertia J_rotor·n² per joint [kg m²]; null: none"
+    )
     ik_seed: tuple[Finite, ...] | None = Field(
         None, description="joint angles [rad] that pick the IK branch (elbow, wrist)"
     )
@@ -229,12 +239,12 @@ class ControllerConfig(Model):
     desired_wrench: Vec6 = Field(
         description="ftd, mtd: wrench the robot exerts on the object, tcp frame [N, N m]"
     )
-    compliance_model: Literal["paper", "tcp_decoupled", "tcp_coupled"] = Field(
-        "tcp_decoupled",
+    compliance_model: Literal["paper", "tcp_diagonal", "tcp_decoupled", "tcp_coupled"] = Field(
+        "tcp_diagonal",
         description=(
-            "paper: (5)-(6) with the sensor's own Cp, Cφ; tcp_decoupled: (5)-(6) with the tcp "
-            "blocks of the transformed compliance (lever arm included); tcp_coupled: the full "
-            "6×6 tcp compliance"
+            "paper: (5)-(6) with the sensor's own Cp, Cφ; tcp_diagonal: per-axis compliances at "
+            "the tcp (lever arm included, cross-couplings not); tcp_decoupled: translational "
+            "and rotational blocks at the tcp; tcp_coupled: the full 6×6 tcp compliance"
         ),
     )
     environment_compliance: NonNegativeVec6 = Field((0.0,) * 6, description="tcp frame, SI")
@@ -272,8 +282,15 @@ class MoveConfig(Model):
 
 
 class ApproachConfig(Model):
-    """The programmed approach to the goal pose along the tcp z axis."""
+    """The programmed approach to the goal pose along the tcp z axis.
 
+    Contact detection is armed from the start of the approach; free-space moves before it
+    cannot trip it with the tool's inertial forces.
+    """
+
+    start: NonNegative | None = Field(
+        None, description="start of the approach [s]; null: right after the tare"
+    )
     distance: NonNegative = Field(0.004, description="start this far before the goal [m]")
     speed: Positive = Field(0.02, description="approach speed [m/s]")
     overtravel: NonNegative = Field(
@@ -354,6 +371,9 @@ def cross_field_problems(config: ExperimentConfig) -> list[tuple[str, str]]:
         problems.append(("sensor.latency", "must be a whole multiple of plant.step"))
     if config.controller.tare.duration >= config.task.duration:
         problems.append(("controller.tare.duration", "must be shorter than task.duration"))
+    start = config.task.approach.start
+    if start is not None and start < config.controller.tare.duration:
+        problems.append(("task.approach.start", "must not be before the end of the tare"))
     for i, move in enumerate(config.task.moves):
         if move.start + move.duration > config.task.duration:
             problems.append((f"task.moves.{i}", "ends after task.duration"))

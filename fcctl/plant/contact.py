@@ -4,9 +4,12 @@ Object frame o: origin on the surface (for `form_fit`: on the hole axis), z = su
 pointing into the object, i.e. along the pressing direction. The object may yield along its
 normal (mass on a spring-damper: a car body on its suspension) and move with a conveyor.
 
-All models are passive: normal force max(0, k·pen + c·ṗen) never pulls, friction is an
+All models are passive: the normal force max(0, k·pen + c·ṗen) never pulls, friction is an
 elasto-plastic stick spring that slips at μ·f_n, the face torques of `full` are springs
 limited by what the pressed face can carry. Energies are exposed for the tests.
+
+The per-step work runs on Python floats after one projection into the object frame: at 1 kHz
+numpy's per-call overhead on 3-vectors would dominate.
 """
 
 from __future__ import annotations
@@ -18,6 +21,8 @@ import pinocchio as pin
 
 from fcctl.config.models import ContactConfig
 
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
 
 class ObjectState:
     """Pose and motion of the object's contact frame; integrates its suspension."""
@@ -25,42 +30,42 @@ class ObjectState:
     def __init__(self, config: ContactConfig, T_w_o: pin.SE3) -> None:
         obj = config.object
         self.R = np.array(T_w_o.rotation)
+        self.Rt = self.R.T.copy()
         self.normal = self.R[:, 2].copy()
         self.origin0 = np.array(T_w_o.translation)
-        self.velocity = np.array(obj.velocity, dtype=float)
+        self.conveyor = np.array(obj.velocity, dtype=float)
+        self.moving = bool(np.any(self.conveyor != 0.0))
         self.stiffness = obj.stiffness
         self.damping = obj.damping
         self.mass = obj.mass
         self.x = 0.0  # suspension travel along the normal [m]
         self.xd = 0.0
         self.time = 0.0
+        self.position = self.origin0.copy()  # origin of the contact frame now, world [m]
+        self.velocity = self.conveyor.copy()  # its velocity, world [m/s]
 
-    def origin(self) -> np.ndarray:
-        return self.origin0 + self.velocity * self.time + self.x * self.normal
-
-    def origin_velocity(self) -> np.ndarray:
-        return self.velocity + self.xd * self.normal
-
-    def advance(self, force_on_object: np.ndarray, h: float) -> None:
+    def advance(self, force_on_object: np.ndarray | None, h: float) -> None:
         """Semi-implicit Euler step of the suspension under the contact force [N, world]."""
+        self.time += h
         if self.stiffness is not None:
-            f = (
-                float(force_on_object @ self.normal)
-                - self.stiffness * self.x
-                - self.damping * self.xd
-            )
+            f_n = 0.0 if force_on_object is None else float(force_on_object @ self.normal)
+            f = f_n - self.stiffness * self.x - self.damping * self.xd
             self.xd += h * f / self.mass
             self.x += h * self.xd
-        self.time += h
+            self.position = self.origin0 + self.conveyor * self.time + self.x * self.normal
+            self.velocity = self.conveyor + self.xd * self.normal
+        elif self.moving:
+            self.position = self.origin0 + self.conveyor * self.time
 
     def energy(self) -> float:
+        """Kinetic and spring energy of the suspension [J] (the conveyor motion is imposed)."""
         if self.stiffness is None:
             return 0.0
         return 0.5 * self.mass * self.xd**2 + 0.5 * self.stiffness * self.x**2
 
 
 class Contact:
-    """Contact force and torque on the tool at its tip, for the configured contact type."""
+    """Contact wrench on the tool at its tip, for the configured contact type."""
 
     def __init__(self, config: ContactConfig, obj: ObjectState) -> None:
         self.kind = config.type
@@ -71,72 +76,93 @@ class Contact:
         self.kt = config.friction.stick_stiffness
         self.ct = config.friction.stick_damping
         self.backlash = config.backlash
+        self.b2 = config.backlash**2
         self.k_wall = config.lateral_stiffness
         self.hole_depth = config.hole_depth
         self.k_tilt = config.tilt_stiffness
         self.c_tilt = config.tilt_damping
         self.face_radius = config.face_radius
-        self.anchor = np.zeros(3)  # stick point, object-frame tangential coordinates
-        self.anchor_torsion = 0.0
+        self.anchor = [0.0, 0.0]  # stick point, tangential object coordinates [m]
+        self.anchor_torsion = 0.0  # stick angle about the normal [rad]
         self.in_contact = False
         self.penetration = 0.0
-        self.force = np.zeros(3)  # on the tool, world [N]
-        self.torque = np.zeros(3)  # on the tool, world [N m]
+        self.wrench = np.zeros(6)  # on the tool at the tip, world frame [N, N m]
 
-    def update(
-        self, p_tip: np.ndarray, v_tip: np.ndarray, R_tip: np.ndarray, w_tip: np.ndarray
-    ) -> bool:
-        """Compute the wrench on the tool from the tip state (world frame); True if nonzero."""
+    def update(self, tip: pin.SE3, model: pin.Model, data: pin.Data, frame: int) -> bool:
+        """Compute the contact wrench on the tool into `self.wrench`.
+
+        Args:
+            tip: pose of the tip frame; `data` holds the current kinematics with velocities.
+            model, data, frame: to read the tip velocity, only when touching.
+
+        Returns:
+            True if a wrench acts.
+        """
         if self.kind == "none":
             return False
         obj = self.obj
-        R_o = obj.R
-        rel = R_o.T @ (p_tip - obj.origin())  # tip in object coordinates
-        vrel = R_o.T @ (v_tip - obj.origin_velocity())
-        pen = rel[2]
+        rx, ry, pen = (obj.Rt @ (tip.translation - obj.position)).tolist()
         self.penetration = pen
-        force_o = np.zeros(3)
-        torque_o = np.zeros(3)
-        fn = 0.0
+        wall = self.kind == "form_fit" and pen > -self.hole_depth and rx * rx + ry * ry > self.b2
+        if pen <= 0.0 and not wall:
+            self.anchor[0], self.anchor[1] = rx, ry
+            self.in_contact = False
+            return False
+        vel = pin.getFrameVelocity(model, data, frame, LWA)
+        vx, vy, vz = (obj.Rt @ (vel.linear - obj.velocity)).tolist()
+        fx = fy = fn = 0.0
         if pen > 0.0:
-            fn = self.k * pen + self.c * vrel[2]
-            fn = fn if fn > 0.0 else 0.0
+            fn = self.k * pen + self.c * vz
         if fn > 0.0:
-            force_o[2] = -fn
-            force_o[:2] = self._friction(rel, vrel, fn)
+            fx, fy = self._friction(rx, ry, vx, vy, fn)
             self.in_contact = True
         else:
-            self.anchor[:2] = rel[:2]
+            fn = 0.0
+            self.anchor[0], self.anchor[1] = rx, ry
             self.in_contact = False
-        if self.kind == "form_fit" and pen > -self.hole_depth:
-            force_o[:2] += self._wall(rel, vrel)
-        if self.kind == "full" and fn > 0.0:
-            torque_o = self._face(R_o.T @ R_tip, R_o.T @ w_tip, fn)
-        elif self.kind == "full":
-            self.anchor_torsion = float(pin.log3(R_o.T @ R_tip)[2])
-        self.force = R_o @ force_o
-        self.torque = R_o @ torque_o
-        return bool(fn > 0.0 or force_o[0] != 0.0 or force_o[1] != 0.0)
+        if wall:
+            wx, wy = self._wall(rx, ry, vx, vy)
+            fx += wx
+            fy += wy
+        torque = None
+        if self.kind == "full":
+            R_rel = obj.Rt @ tip.rotation
+            if fn > 0.0:
+                torque = obj.R @ self._face(R_rel, obj.Rt @ vel.angular, fn)
+            else:
+                self.anchor_torsion = float(pin.log3(R_rel)[2])
+        if fn == 0.0 and fx == 0.0 and fy == 0.0:
+            return False
+        self.wrench[:3] = obj.R @ np.array((fx, fy, -fn))
+        self.wrench[3:] = 0.0 if torque is None else torque
+        return True
 
-    def _friction(self, rel: np.ndarray, vrel: np.ndarray, fn: float) -> np.ndarray:
-        u = rel[:2] - self.anchor[:2]
-        ft = -self.kt * u - self.ct * vrel[:2]
+    def _friction(
+        self, rx: float, ry: float, vx: float, vy: float, fn: float
+    ) -> tuple[float, float]:
+        anchor = self.anchor
+        fx = -self.kt * (rx - anchor[0]) - self.ct * vx
+        fy = -self.kt * (ry - anchor[1]) - self.ct * vy
         limit = self.mu * fn
-        norm = math.hypot(ft[0], ft[1])
+        norm = math.hypot(fx, fy)
         if norm > limit:  # slip: the stick point follows so that the spring carries μ f_n
-            ft = ft * (limit / norm) if norm > 0.0 else ft
-            self.anchor[:2] = rel[:2] + ft / self.kt
-        return ft
+            scale = limit / norm
+            fx *= scale
+            fy *= scale
+            anchor[0] = rx + fx / self.kt
+            anchor[1] = ry + fy / self.kt
+        return fx, fy
 
-    def _wall(self, rel: np.ndarray, vrel: np.ndarray) -> np.ndarray:
-        r = math.hypot(rel[0], rel[1])
-        if r <= self.backlash:
-            return np.zeros(2)
-        direction = rel[:2] / r
-        f = self.k_wall * (r - self.backlash) + self.c * float(vrel[:2] @ direction)
-        return -max(f, 0.0) * direction
+    def _wall(self, rx: float, ry: float, vx: float, vy: float) -> tuple[float, float]:
+        """Form fit: the hole wall pushes back beyond the radial play (backlash)."""
+        r = math.hypot(rx, ry)
+        ux, uy = rx / r, ry / r
+        f = self.k_wall * (r - self.backlash) + self.c * (vx * ux + vy * uy)
+        f = f if f > 0.0 else 0.0
+        return -f * ux, -f * uy
 
     def _face(self, R_rel: np.ndarray, w_rel: np.ndarray, fn: float) -> np.ndarray:
+        """Full contact: tilt springs limited by the pressed face, torsion by its friction."""
         theta = pin.log3(R_rel)
         tilt = -self.k_tilt * theta[:2] - self.c_tilt * w_rel[:2]
         tilt_limit = fn * self.face_radius  # beyond it the face lifts at one edge
@@ -154,15 +180,19 @@ class Contact:
         """Potential energy stored in the contact springs [J]."""
         if self.kind == "none":
             return 0.0
-        rel = self.obj.R.T @ (p_tip - self.obj.origin())
+        rx, ry, pen = (self.obj.Rt @ (p_tip - self.obj.position)).tolist()
         e = 0.0
-        if rel[2] > 0.0:
-            e += 0.5 * self.k * rel[2] ** 2
+        if pen > 0.0:
+            e += 0.5 * self.k * pen**2
             if self.in_contact:
-                u = rel[:2] - self.anchor[:2]
-                e += 0.5 * self.kt * float(u @ u)
+                ux, uy = rx - self.anchor[0], ry - self.anchor[1]
+                e += 0.5 * self.kt * (ux * ux + uy * uy)
         if self.kind == "form_fit":
-            r = math.hypot(rel[0], rel[1])
+            r = math.hypot(rx, ry)
             if r > self.backlash:
                 e += 0.5 * self.k_wall * (r - self.backlash) ** 2
+        if self.kind == "full" and self.in_contact:
+            theta = pin.log3(self.obj.Rt @ R_tip)
+            e += 0.5 * self.k_tilt * float(theta[:2] @ theta[:2])
+            e += 0.5 * self.k_tilt * (theta[2] - self.anchor_torsion) ** 2
         return e

@@ -19,6 +19,7 @@ import pinocchio as pin
 
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import SimulationError
+from fcctl.linalg import solve
 from fcctl.plant.contact import Contact, ObjectState
 from fcctl.robot.arm import MountGeometry
 
@@ -96,7 +97,12 @@ class Plant:
         self.v = np.zeros(self.model.nv)
         self.time = 0.0
         self.tau = np.zeros(self.model.nv)
-        self.contact_wrench_world = np.zeros(6)  # on the tool at the tip, last step
+        self._Jd = np.zeros((6, 6))  # J_δ = diag(R, Jlog3(R)), reused every step
+        # Observed at the beginning of the last step: true deflection, real tcp pose (7) and
+        # the contact wrench on the tool at the tcp, tcp frame.
+        self.step_deflection = np.zeros(6)
+        self.tip_pose7 = np.zeros(7)
+        self.contact_wrench_tcp = np.zeros(6)
         self.limit = np.array(config.sensor.range) * config.plant.max_deflection_factor
 
     # --- set-up -------------------------------------------------------------------------
@@ -148,51 +154,58 @@ class Plant:
         )
 
     # --- dynamics -----------------------------------------------------------------------
-    def step(
-        self,
-        tau_arm: np.ndarray,
-        arm_motion: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
-    ) -> None:
+    def step(self, tau_arm: np.ndarray, arm_motion: np.ndarray | None = None) -> None:
         """Advance one plant step.
 
         Args:
             tau_arm: joint torques of the servo [N m] (ignored in ideal mode).
-            arm_motion: ideal mode only: prescribed (q, v, a) of the arm at the end of the step.
+            arm_motion: ideal mode only: rows (q, v, a) of the arm prescribed at the end of the
+                step, shape (3, n_arm).
         """
-        for _ in range(self.substeps):
-            self._substep(tau_arm, arm_motion)
+        for k in range(self.substeps):
+            self._substep(tau_arm, arm_motion, k == 0)
 
     def _substep(
-        self, tau_arm: np.ndarray, arm_motion: tuple[np.ndarray, np.ndarray, np.ndarray] | None
+        self,
+        tau_arm: np.ndarray,
+        arm_motion: np.ndarray | None,
+        observe: bool,
     ) -> None:
         model, data, ids, q, v, h = self.model, self.data, self.ids, self.q, self.v, self.h
         n = ids.n_arm
         tau = self.tau
         tau[:n] = tau_arm
-        # Sensor spring-damper on the free-flyer coordinates.
+        # Sensor spring-damper on the free-flyer coordinates: τ = −J_δᵀ (K δ + D J_δ ν).
         T = pin.XYZQUATToSE3(q[n:])
         R = T.rotation
-        Jl = pin.Jlog3(R)
-        nu = v[n:]
+        Jd = self._Jd
+        Jd[:3, :3] = R
+        Jd[3:, 3:] = pin.Jlog3(R)
         delta = np.concatenate((T.translation, pin.log3(R)))
-        delta_dot = np.concatenate((R @ nu[:3], Jl @ nu[3:]))
-        w = self.K @ delta + self.D @ delta_dot
-        tau[n : n + 3] = -(R.T @ w[:3])
-        tau[n + 3 :] = -(Jl.T @ w[3:])
+        w = self.K @ delta + self.D @ (Jd @ v[n:])
+        tau[n:] = -(Jd.T @ w)
         # Contact at the tip.
         pin.forwardKinematics(model, data, q, v)
         tip = pin.updateFramePlacement(model, data, ids.tcp_frame)
-        vel = pin.getFrameVelocity(model, data, ids.tcp_frame, LWA)
         contact = self.contact
-        if contact.update(tip.translation, vel.linear, tip.rotation, vel.angular):
-            wrench = np.concatenate((contact.force, contact.torque))
+        touching = contact.update(tip, model, data, ids.tcp_frame)
+        if touching:
+            wrench = contact.wrench
             J = pin.computeFrameJacobian(model, data, q, ids.tcp_frame, LWA)
             tau += J.T @ wrench
-            self.contact_wrench_world = wrench
-            force_on_object = -contact.force
+            force_on_object = -wrench[:3]
         else:
-            self.contact_wrench_world = np.zeros(6)
-            force_on_object = np.zeros(3)
+            force_on_object = None
+        if observe:  # ground truth at the beginning of the step, for the record
+            self.step_deflection = delta.copy()
+            self.tip_pose7 = pin.SE3ToXYZQUAT(tip)
+            if touching:
+                R_t = tip.rotation.T
+                self.contact_wrench_tcp = np.concatenate(
+                    (R_t @ contact.wrench[:3], R_t @ contact.wrench[3:])
+                )
+            else:
+                self.contact_wrench_tcp = np.zeros(6)
         if arm_motion is None:
             a = pin.aba(model, data, q, v, tau)
             v += h * a
@@ -202,7 +215,7 @@ class Plant:
             nle = pin.nonLinearEffects(model, data, q, v)
             M = data.M  # crba fills the upper triangle only
             M_ff = np.triu(M[n:, n:]) + np.triu(M[n:, n:], 1).T
-            a_ff = np.linalg.solve(M_ff, tau[n:] - nle[n:] - M[:n, n:].T @ a_arm)
+            a_ff = solve(M_ff, tau[n:] - nle[n:] - M[:n, n:].T @ a_arm)
             v[:n] = v_arm
             v[n:] += h * a_ff
         q_new = pin.integrate(model, q, v * h)

@@ -14,6 +14,7 @@ import pinocchio as pin
 
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError
+from fcctl.linalg import solve
 from fcctl.spatial import se3, se3_from_config
 
 
@@ -101,6 +102,8 @@ class ArmKinematics:
         flange = model.frames[flange_id]
         self.joint_id = flange.parentJoint
         self.T_j_a = flange.placement * T_f_a  # nominal tcp in the last joint's frame
+        self.T_a_j_action = np.asarray(self.T_j_a.inverse().action)
+        self._damping = 1e-10 * np.eye(6)
         self.lower = np.asarray(model.lowerPositionLimit, dtype=float)
         self.upper = np.asarray(model.upperPositionLimit, dtype=float)
 
@@ -116,6 +119,11 @@ class ArmKinematics:
         X = pin.SE3(T_w_a.rotation, np.zeros(3)) * self.T_j_a.inverse()
         return np.asarray(X.action @ J)
 
+    def tcp_jacobian_local(self, q: np.ndarray) -> np.ndarray:
+        """6×nv Jacobian of the nominal tcp in its own (local) frame."""
+        J = pin.computeJointJacobian(self.model, self.data, q, self.joint_id)
+        return np.asarray(self.T_a_j_action @ J)
+
     def inverse(
         self, T_w_a: pin.SE3, q_seed: np.ndarray, *, tol: float = 1e-10, max_iter: int = 50
     ) -> np.ndarray:
@@ -130,11 +138,10 @@ class ArmKinematics:
             err_local = pin.log6(T.inverse() * T_w_a).vector  # in the tcp frame
             if float(err_local @ err_local) < tol * tol:
                 return q
-            J = pin.computeJointJacobian(self.model, self.data, q, self.joint_id)
-            J_a = self.T_j_a.inverse().action @ J  # tcp-local Jacobian
-            # Jlog6 would make this exact Newton; for the small steps here a plain DLS converges.
-            JJt = J_a @ J_a.T + 1e-10 * np.eye(6)
-            q = q + J_a.T @ np.linalg.solve(JJt, err_local)
+            J_a = self.tcp_jacobian_local(q)
+            # Gauss-Newton on the tcp-local error (Jlog6 ≈ I for the small steps of a warm
+            # start); damped least squares keeps it defined near singular poses.
+            q = q + J_a.T @ solve(J_a @ J_a.T + self._damping, err_local)
         raise ValueError(
             f"inverse kinematics did not converge for target position {T_w_a.translation} m"
         )

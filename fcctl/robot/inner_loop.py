@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from fcctl.config.models import ExperimentConfig
+from fcctl.linalg import solve
 from fcctl.robot.arm import ArmKinematics, MountGeometry
 
 
@@ -50,25 +51,41 @@ def payload_model(arm: pin.Model, flange_id: int, mount: MountGeometry) -> pin.M
 
 
 class JointServo:
-    """PD + feed-forward joint servo; gains from a bandwidth and the model's joint inertias."""
+    """PD or PID + feed-forward joint servo; gains from a bandwidth and the joint inertias."""
 
-    def __init__(self, config: ExperimentConfig, model: pin.Model, q0: np.ndarray) -> None:
+    def __init__(
+        self, config: ExperimentConfig, model: pin.Model, q0: np.ndarray, step: float
+    ) -> None:
         self.model = model
         self.data = model.createData()
         servo = config.robot.servo
         omega = 2.0 * np.pi * servo.bandwidth
         inertia = np.diag(pin.crba(model, self.data, q0)).copy()
-        self.kp = inertia * omega**2
-        self.kd = 2.0 * servo.damping_ratio * inertia * omega
+        if servo.type == "pid":
+            self.kp = 3.0 * inertia * omega**2
+            self.kd = 3.0 * inertia * omega
+            self.ki = inertia * omega**3
+        else:
+            self.kp = inertia * omega**2
+            self.kd = 2.0 * servo.damping_ratio * inertia * omega
+            self.ki = np.zeros_like(inertia)
+        self.step = step
+        self.integral = np.zeros_like(inertia)  # ∫ (q_cmd − q) dt [rad s]
         self.feedforward = servo.feedforward
 
+    def feedforward_torque(self, command: np.ndarray) -> np.ndarray:
+        """RNEA torque of the nominal model for a command with rows (q, q̇, q̈) [N m]."""
+        if not self.feedforward:
+            return np.zeros(self.model.nv)
+        return np.asarray(pin.rnea(self.model, self.data, command[0], command[1], command[2]))
+
     def torque(
-        self, q_cmd: np.ndarray, v_cmd: np.ndarray, a_cmd: np.ndarray, q: np.ndarray, v: np.ndarray
+        self, command: np.ndarray, feedforward: np.ndarray, q: np.ndarray, v: np.ndarray
     ) -> np.ndarray:
-        tau = self.kp * (q_cmd - q) + self.kd * (v_cmd - v)
-        if self.feedforward:
-            tau += pin.rnea(self.model, self.data, q_cmd, v_cmd, a_cmd)
-        return tau
+        """Servo torque for the command rows (q, q̇, q̈) and its feed-forward torque [N m]."""
+        error = command[0] - q
+        self.integral += self.step * error
+        return self.kp * error + self.kd * (command[1] - v) + self.ki * self.integral + feedforward
 
 
 class InnerLoop:
@@ -91,6 +108,23 @@ class InnerLoop:
         self.t0 = 0.0
         self.tau_contact = np.zeros(len(q0))
         self.starved_ticks = 0  # ticks with no knot left in the active segment
+        # The servo steps of one interface period, planned at each tick: command rows
+        # (q, q̇, q̈) at s = 0, h, ..., T0 and the feed-forward torque of each step.
+        self.step = config.plant.step
+        self.steps_per_tick = round(self.period / self.step)
+        s = self.step * np.arange(self.steps_per_tick + 1)
+        one, zero = np.ones_like(s), np.zeros_like(s)
+        self._basis = np.stack(
+            (
+                np.stack((one, s, s * s, s**3), axis=-1),
+                np.stack((zero, one, 2.0 * s, 3.0 * s * s), axis=-1),
+                np.stack((zero, zero, 2.0 * one, 6.0 * s), axis=-1),
+            ),
+            axis=1,
+        )  # (steps + 1, 3, 4)
+        self.plan = self._basis @ self.coeffs
+        self._ramp = (np.arange(self.steps_per_tick) / self.steps_per_tick)[:, None]
+        self.feedforward = np.zeros((self.steps_per_tick, len(q0)))
 
     def send(self, segment: Segment) -> None:
         """The controller hands over a segment; it arrives after the interface latency."""
@@ -118,21 +152,34 @@ class InnerLoop:
             self.tau_contact = self.kin.tcp_jacobian(q).T @ self.active.wrench_world
         else:
             self.tau_contact = np.zeros_like(self.tau_contact)
+        self.plan = self._basis @ self.coeffs
+        # RNEA at both ends of the period, linear in between: the command's acceleration is
+        # linear over the period and M(q), g(q) hardly change in 10 ms (error ~1e-6 relative).
+        ff_start = self.servo.feedforward_torque(self.plan[0])
+        ff_end = self.servo.feedforward_torque(self.plan[-1])
+        self.feedforward = ff_start + self._ramp * (ff_end - ff_start) + self.tau_contact
 
     def _target(self, t_knot: float, q_now: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joint target and velocity at the knot of time t_knot (the robot's own IK)."""
         seg = self.active
         if seg is None:
             return self.q_last_target, np.zeros_like(q_now)
+        poses = seg.poses
         i = int(np.searchsorted(seg.knot_times, t_knot - 1e-9))
-        if i >= len(seg.poses):
-            self.starved_ticks += 1
-            i = len(seg.poses) - 1
-        q_i = self._ik(seg.poses[i])
-        if i + 1 < len(seg.poses) and not _same_pose(seg.poses[i + 1], seg.poses[i]):
-            q_next = self.kin.inverse(seg.poses[i + 1], q_i)
-            v_i = (q_next - q_now) / (2.0 * self.period)  # Catmull-Rom tangent
-        else:
-            v_i = np.zeros_like(q_now)
+        if i >= len(poses):
+            self.starved_ticks += 1  # the robot keeps the end of the last segment
+            i = len(poses) - 1
+        q_i = self._ik(poses[i])
+        v_i = np.zeros_like(q_now)
+        if i + 1 < len(poses) and not _same_pose(poses[i + 1], poses[i]):
+            # Tangent of the Cartesian segment at the knot (central difference where possible),
+            # mapped to the joints with the tcp Jacobian: no second IK per cycle.
+            before = poses[i - 1] if i > 0 else poses[i]
+            span = 2.0 * self.period if i > 0 else self.period
+            twist = pin.log6(poses[i].inverse() * poses[i + 1]).vector
+            if i > 0:
+                twist = twist + pin.log6(before.inverse() * poses[i]).vector
+            v_i = solve(self.kin.tcp_jacobian_local(q_i), twist / span)
         self.q_last_target = q_i
         return q_i, v_i
 
@@ -144,22 +191,18 @@ class InnerLoop:
         self._ik_cache = (pose, q)
         return q
 
-    def command(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Interpolated joint command (q, q̇, q̈) at time t."""
+    def command(self, t: float) -> np.ndarray:
+        """Interpolated joint command at time t: rows (q, q̇, q̈), shape (3, n)."""
         s = t - self.t0
-        c0, c1, c2, c3 = self.coeffs
-        return (
-            c0 + s * (c1 + s * (c2 + s * c3)),
-            c1 + s * (2.0 * c2 + 3.0 * s * c3),
-            2.0 * c2 + 6.0 * s * c3,
+        basis = np.array(
+            ((1.0, s, s * s, s * s * s), (0.0, 1.0, 2.0 * s, 3.0 * s * s), (0.0, 0.0, 2.0, 6.0 * s))
         )
+        return basis @ self.coeffs
 
-    def torque(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        q_cmd, v_cmd, a_cmd = self.command(t)
-        return self.servo.torque(q_cmd, v_cmd, a_cmd, q, v) + self.tau_contact
+    def torque(self, j: int, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Servo torque in the j-th servo step after the last tick [N m]."""
+        return self.servo.torque(self.plan[j], self.feedforward[j], q, v)
 
 
 def _same_pose(a: pin.SE3, b: pin.SE3) -> bool:
-    return bool(
-        np.array_equal(a.translation, b.translation) and np.array_equal(a.rotation, b.rotation)
-    )
+    return bool(a.isApprox(b, 0.0))  # exact equality, in C++

@@ -1,0 +1,204 @@
+"""The closed loop: plant, sensor readout, controller and robot inner loop, stepped in time.
+
+One stage is one simulation of the configured experiment with one compensation stage. The
+loop records into preallocated `StageRecord` buffers; logs and plots are written afterwards
+from the record. A failure (divergence) or an interruption ends the loop early and returns
+the truncated record with its status, so that nothing recorded is lost and nothing looks
+complete that is not.
+"""
+
+from __future__ import annotations
+
+import time as wallclock
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from fcctl.config.models import ExperimentConfig
+from fcctl.control.controller import ForceController
+from fcctl.errors import ConfigError, RunInterrupted, SimulationError
+from fcctl.experiment.record import COMPLETE, FAILED, INTERRUPTED, StageRecord
+from fcctl.experiment.task import Reference
+from fcctl.plant.measurement import SensorReadout
+from fcctl.plant.multibody import Plant, sensor_stiffness
+from fcctl.robot.arm import ArmKinematics, MountGeometry, load_arm
+from fcctl.robot.inner_loop import InnerLoop, JointServo, payload_model
+from fcctl.spatial import pose7, se3_from_config
+
+StopCheck = Callable[[], str | None]
+
+
+@dataclass
+class StageOutcome:
+    """A finished, failed or interrupted stage: its record and what the loop measured."""
+
+    record: StageRecord
+    error: SimulationError | RunInterrupted | None = None
+    controller_seconds: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    wall_seconds: float = 0.0
+    starved_ticks: int = 0
+
+
+class Setup:
+    """Everything one stage needs, built from a resolved config."""
+
+    def __init__(self, config: ExperimentConfig) -> None:
+        self.config = config
+        self.mount = MountGeometry.from_config(config)
+        arm, flange_id = load_arm(
+            config.robot.urdf, config.robot.flange_frame, se3_from_config(config.robot.base_pose)
+        )
+        if config.robot.armature is not None:
+            if len(config.robot.armature) != arm.nv:
+                raise ConfigError.single(
+                    config.robot.urdf,
+                    f"{len(config.robot.armature)} values for {arm.nv} joints",
+                    path="robot.armature",
+                )
+            arm.armature = np.array(config.robot.armature, dtype=float)
+        self.arm = arm
+        self.flange_id = flange_id
+        self.joint_names = tuple(arm.names[i] for i in range(1, arm.njoints))
+        self.reference = Reference(config)
+        self.K = sensor_stiffness(config)
+        robot_kin = ArmKinematics(arm, flange_id, self.mount.T_f_a)
+        seed = (
+            np.array(config.robot.ik_seed) if config.robot.ik_seed is not None else pin.neutral(arm)
+        )
+        if len(seed) != arm.nq:
+            raise ConfigError.single(
+                config.robot.urdf,
+                f"robot.ik_seed has {len(seed)} values, the arm has {arm.nq} joints",
+                path="robot.ik_seed",
+            )
+        try:
+            self.q0 = robot_kin.inverse(self.reference.pose(0.0), seed)
+        except ValueError as exc:
+            raise ConfigError.single(
+                config.robot.urdf, f"start pose unreachable: {exc}", path="task.goal_pose"
+            ) from None
+        T_w_goal = se3_from_config(config.task.goal_pose)
+        self.T_w_o = T_w_goal * se3_from_config(config.contact.object.offset)
+        self.plant = Plant(config, arm, flange_id, self.mount, self.T_w_o)
+        self.plant.set_arm(self.q0)
+        self.servo = JointServo(
+            config, payload_model(arm, flange_id, self.mount), self.q0, config.plant.step
+        )
+        self.inner = InnerLoop(config, robot_kin, self.servo, self.q0)
+        self.controller = ForceController(
+            config,
+            ArmKinematics(arm, flange_id, self.mount.T_f_a),
+            self.reference,
+            self.mount,
+            self.K,
+        )
+        self.readout = SensorReadout(config.sensor, np.random.default_rng(config.seed))
+
+
+def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None) -> StageOutcome:
+    """Simulate one stage of the experiment.
+
+    Args:
+        config: resolved experiment config (its controller.stage is the stage run).
+        should_stop: polled every interface cycle; returns a signal name to stop the run.
+
+    Returns:
+        The stage's record (truncated and marked if the run failed or was interrupted).
+
+    Raises:
+        ConfigError: the set-up cannot be built (URDF, unreachable pose, ...).
+    """
+    setup = Setup(config)
+    plant, inner, controller, readout = setup.plant, setup.inner, setup.controller, setup.readout
+    ids = plant.ids
+    n = ids.n_arm
+    step = config.plant.step
+    ratio = round(config.interface.period / step)
+    n_steps = round(config.task.duration / step)
+    n_cycles = (n_steps + ratio - 1) // ratio
+    latency_steps = round(config.sensor.latency / step)
+    ideal = config.robot.mode == "ideal"
+    rec = StageRecord.allocate(config.controller.stage, setup.joint_names, n_cycles, n_steps)
+    cycle_seconds = np.zeros(n_cycles)
+    T_f_s, T_s_a = setup.mount.T_f_s, setup.mount.T_s_a
+    T_w_b = se3_from_config(config.robot.base_pose)
+    tf_sensor_tcp = pose7(T_s_a)
+    tf_flange_sensor = pose7(T_f_s)
+    zeros_arm = np.zeros(n)
+    flange_frame = setup.flange_id
+
+    error: SimulationError | RunInterrupted | None = None
+    i_cycle = 0
+    i = 0
+    start = wallclock.perf_counter()
+    try:
+        for i in range(n_steps):
+            t = i * step
+            if i % ratio == 0:
+                plant.check()
+                if should_stop is not None:
+                    signal_name = should_stop()
+                    if signal_name is not None:
+                        raise RunInterrupted(signal_name, t)
+                k = max(i - latency_steps, 0)
+                true_deflection = rec.deflection[k] if k < i else plant.deflection
+                reading, saturated = readout.read(true_deflection)
+                q_measured = plant.q[:n].copy()
+                c0 = wallclock.perf_counter()
+                out = controller.cycle(t, reading, q_measured)
+                cycle_seconds[i_cycle] = wallclock.perf_counter() - c0
+                inner.send(out.segment)
+                inner.tick(t, q_measured)
+                rec.controller_time[i_cycle] = t
+                rec.reference_pose[i_cycle] = pose7(out.reference_pose)
+                rec.desired_pose[i_cycle] = pose7(out.desired_pose)
+                rec.actual_pose[i_cycle] = pose7(out.actual_pose)
+                rec.measured_deflection[i_cycle] = pose7(
+                    pin.SE3(pin.exp3(reading[3:]), reading[:3])
+                )
+                rec.saturated[i_cycle] = saturated
+                rec.measured_wrench_tcp[i_cycle] = out.measured_wrench_tcp
+                rec.desired_wrench_tcp[i_cycle] = out.desired_wrench_tcp
+                rec.measured_rotation_tcp[i_cycle] = out.measured_rotation_tcp
+                rec.phase[i_cycle] = out.phase
+                rec.delta[i_cycle] = out.delta
+                rec.phi0[i_cycle] = out.phi0
+                rec.contact_detected[i_cycle] = out.contact_detected
+                T_w_f = plant.frame_pose(flange_frame)
+                tf = rec.tf[i_cycle]
+                tf[0] = pose7(T_w_b)
+                tf[1] = pose7(T_w_b.inverse() * T_w_f)
+                tf[2] = tf_flange_sensor
+                tf[3] = tf_sensor_tcp
+                i_cycle += 1
+            # Ground truth at the beginning of the step.
+            rec.plant_time[i] = t
+            rec.joint_position[i] = plant.q[:n]
+            rec.joint_velocity[i] = plant.v[:n]
+            j = i % ratio
+            if ideal:
+                tau = zeros_arm
+                plant.step(tau, inner.plan[j + 1])
+            else:
+                tau = inner.torque(j, plant.q[:n], plant.v[:n])
+                plant.step(tau)
+            rec.joint_effort[i] = tau
+            rec.deflection[i] = plant.step_deflection
+            rec.tcp_pose[i] = plant.tip_pose7
+            rec.contact_wrench_tcp[i] = plant.contact_wrench_tcp
+        else:
+            i = n_steps
+    except (SimulationError, RunInterrupted) as exc:
+        error = exc
+    wall = wallclock.perf_counter() - start
+    if error is None:
+        return StageOutcome(rec, None, cycle_seconds, wall, inner.starved_ticks)
+    record = rec.truncated(i_cycle, i)
+    record.status = INTERRUPTED if isinstance(error, RunInterrupted) else FAILED
+    record.message = str(error)
+    return StageOutcome(record, error, cycle_seconds[:i_cycle], wall, inner.starved_ticks)
+
+
+__all__ = ["COMPLETE", "Setup", "StageOutcome", "run_stage"]

@@ -1,0 +1,33 @@
+"""The sensor's electronics: what the controller gets of the true deflection every T0."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fcctl.config.models import SensorConfig
+
+
+class SensorReadout:
+    """Bias, white noise, range limit and quantisation of the deflection reading.
+
+    A reading beyond the measurable range saturates at the range, as the hardware does, and is
+    flagged per axis; the run counts and logs every saturated reading (never silent).
+    Latency is applied by the caller, which reads the true deflection of an earlier step.
+    """
+
+    def __init__(self, config: SensorConfig, rng: np.random.Generator) -> None:
+        self.range = np.array(config.range, dtype=float)
+        self.noise = np.array(config.noise_std, dtype=float)
+        self.bias = np.array(config.bias, dtype=float)
+        self.quantum = np.array(config.quantization, dtype=float)
+        self.quantized = self.quantum > 0.0
+        self.rng = rng
+
+    def read(self, deflection: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Reading and per-axis saturation flags for a true deflection (p [m], φ [rad])."""
+        raw = deflection + self.bias + self.noise * self.rng.standard_normal(6)
+        saturated = np.abs(raw) > self.range
+        reading = np.clip(raw, -self.range, self.range)
+        q = self.quantized
+        reading[q] = np.round(reading[q] / self.quantum[q]) * self.quantum[q]
+        return reading, saturated
