@@ -12,7 +12,7 @@ import pytest
 from rosbags.interfaces import Nodetype
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from fcctl.logs import CONTROLLER_STATE, CdrLayout, LogError, typestore
+from fcctl.logs import TOPICS, CdrLayout, LogError, typestore
 from fcctl.logs.cdr import PRIMITIVE_DTYPES
 
 N = 5  # messages per encoded batch
@@ -176,17 +176,7 @@ def assert_identical(store: Any, msgtype: str, rng: np.random.Generator) -> None
         assert bytes(store.serialize_cdr(decoded, msgtype, little_endian=True)) == expected
 
 
-TOPIC_TYPES = [
-    "geometry_msgs/msg/PoseStamped",
-    "geometry_msgs/msg/TransformStamped",
-    "geometry_msgs/msg/WrenchStamped",
-    "sensor_msgs/msg/JointState",
-    "tf2_msgs/msg/TFMessage",
-    CONTROLLER_STATE,
-]
-
-
-@pytest.mark.parametrize("msgtype", TOPIC_TYPES)
+@pytest.mark.parametrize("msgtype", sorted({t.msgtype for t in TOPICS}))
 def test_encoder_matches_serialize_cdr_for_every_topic_type(msgtype: str) -> None:
     rng = np.random.default_rng(zlib.crc32(msgtype.encode()))
     for _ in range(20):
