@@ -1,0 +1,203 @@
+"""Benchmark of the stage log writer against the naive rosbags path, same process, same data.
+
+Record the size of a 12 s run: n_c = 1200 controller cycles at 10 ms, n_p = 12000 plant steps
+at 1 ms, 6 joints: 6 controller-rate topics × 1200 + 3 plant-rate topics × 12000 = 43 200
+messages. Prints the median of 5 runs (after one untimed warm-up) of `write_stage` and of the
+naive path (rosbags message objects, `typestore.serialize_cdr` per message, `writer.write`),
+their ratio, and how much of `write_stage` is the rosbags Writer itself.
+
+Run: ``python benchmarks/bench_logs.py``.
+"""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from rosbags.rosbag2 import StoragePlugin, Writer
+
+from fcctl.experiment.record import TF_CHAIN, StageRecord
+from fcctl.logs import CONTROLLER_STATE, TOPICS, typestore, write_stage
+from fcctl.logs.bag import _encode, _write_bag
+
+REPEATS = 5
+N_CONTROLLER, N_PLANT = 1200, 12000
+JOINTS = tuple(f"joint_a{i}" for i in range(1, 7))
+
+
+def make_record(seed: int = 0) -> StageRecord:
+    """Random but valid record of a 12 s stage (unit quaternions, increasing times)."""
+    rng = np.random.default_rng(seed)
+    record = StageRecord.allocate("4.4", JOINTS, N_CONTROLLER, N_PLANT)
+    record.controller_time[:] = np.arange(N_CONTROLLER) * 0.010
+    record.plant_time[:] = np.arange(N_PLANT) * 0.001
+
+    def poses(*shape: int) -> np.ndarray:
+        pose = rng.normal(size=(*shape, 7))
+        pose[..., 3:] /= np.linalg.norm(pose[..., 3:], axis=-1, keepdims=True)
+        return pose
+
+    for name in ("reference_pose", "desired_pose", "actual_pose", "measured_deflection"):
+        getattr(record, name)[:] = poses(N_CONTROLLER)
+    record.tcp_pose[:] = poses(N_PLANT)
+    record.tf[:] = poses(N_CONTROLLER, len(TF_CHAIN))
+    for name in ("measured_wrench_tcp", "desired_wrench_tcp", "phi0", "measured_rotation_tcp"):
+        getattr(record, name)[:] = rng.normal(size=getattr(record, name).shape)
+    for name in ("contact_wrench_tcp", "joint_position", "joint_velocity", "joint_effort"):
+        getattr(record, name)[:] = rng.normal(size=getattr(record, name).shape)
+    record.saturated[:] = rng.random((N_CONTROLLER, 6)) < 0.1
+    record.phase[:] = rng.integers(0, 3, N_CONTROLLER)
+    record.contact_detected[:] = rng.random(N_CONTROLLER) < 0.5
+    record.delta[:] = rng.random(N_CONTROLLER)
+    return record
+
+
+def write_naive(record: StageRecord, bag: Path) -> None:
+    """The straightforward path: one rosbags message object and serialize_cdr per message."""
+    store = typestore()
+    t = store.types
+    Header, Time = t["std_msgs/msg/Header"], t["builtin_interfaces/msg/Time"]
+    Pose, Point = t["geometry_msgs/msg/Pose"], t["geometry_msgs/msg/Point"]
+    Quaternion, Vector3 = t["geometry_msgs/msg/Quaternion"], t["geometry_msgs/msg/Vector3"]
+    Transform, Wrench = t["geometry_msgs/msg/Transform"], t["geometry_msgs/msg/Wrench"]
+    PoseStamped, WrenchStamped = (
+        t["geometry_msgs/msg/PoseStamped"],
+        t["geometry_msgs/msg/WrenchStamped"],
+    )
+    TransformStamped, JointState = (
+        t["geometry_msgs/msg/TransformStamped"],
+        t["sensor_msgs/msg/JointState"],
+    )
+    TFMessage, ControllerState = t["tf2_msgs/msg/TFMessage"], t[CONTROLLER_STATE]
+
+    def header(ns: int, frame: str) -> Any:
+        return Header(Time(ns // 1_000_000_000, ns % 1_000_000_000), frame)
+
+    def pose(p: np.ndarray) -> Any:
+        return Pose(Point(*p[:3]), Quaternion(*p[3:]))
+
+    def transform(p: np.ndarray) -> Any:
+        return Transform(Vector3(*p[:3]), Quaternion(*p[3:]))
+
+    def wrench(w: np.ndarray) -> Any:
+        return Wrench(Vector3(*w[:3]), Vector3(*w[3:]))
+
+    r = record
+    c_ns = np.rint(r.controller_time * 1e9).astype(np.int64).tolist()
+    p_ns = np.rint(r.plant_time * 1e9).astype(np.int64).tolist()
+    builders: dict[str, tuple[list[int], Callable[[int, int], Any]]] = {
+        "/fcctl/reference_pose": (
+            c_ns,
+            lambda i, s: PoseStamped(header(s, "world"), pose(r.reference_pose[i])),
+        ),
+        "/fcctl/desired_pose": (
+            c_ns,
+            lambda i, s: PoseStamped(header(s, "world"), pose(r.desired_pose[i])),
+        ),
+        "/fcctl/actual_pose": (
+            c_ns,
+            lambda i, s: PoseStamped(header(s, "world"), pose(r.actual_pose[i])),
+        ),
+        "/fcctl/tcp_pose": (
+            p_ns,
+            lambda i, s: PoseStamped(header(s, "world"), pose(r.tcp_pose[i])),
+        ),
+        "/fcctl/sensor/deflection": (
+            c_ns,
+            lambda i, s: TransformStamped(
+                header(s, "sensor"), "sensor_moving", transform(r.measured_deflection[i])
+            ),
+        ),
+        "/fcctl/contact/wrench": (
+            p_ns,
+            lambda i, s: WrenchStamped(header(s, "tcp"), wrench(r.contact_wrench_tcp[i])),
+        ),
+        "/fcctl/controller/state": (
+            c_ns,
+            lambda i, s: ControllerState(
+                header(s, "tcp"),
+                r.stage,
+                int(r.phase[i]),
+                bool(r.contact_detected[i]),
+                float(r.delta[i]),
+                r.phi0[i],
+                r.measured_rotation_tcp[i],
+                wrench(r.measured_wrench_tcp[i]),
+                wrench(r.desired_wrench_tcp[i]),
+                r.saturated[i],
+            ),
+        ),
+        "/joint_states": (
+            p_ns,
+            lambda i, s: JointState(
+                header(s, "base"),
+                list(r.joint_names),
+                r.joint_position[i],
+                r.joint_velocity[i],
+                r.joint_effort[i],
+            ),
+        ),
+        "/tf": (
+            c_ns,
+            lambda i, s: TFMessage(
+                [
+                    TransformStamped(header(s, parent), child, transform(r.tf[i, k]))
+                    for k, (parent, child) in enumerate(TF_CHAIN)
+                ]
+            ),
+        ),
+    }
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        for topic in TOPICS:
+            stamps, build = builders[topic.name]
+            connection = writer.add_connection(topic.name, topic.msgtype, typestore=store)
+            for i, stamp in enumerate(stamps):
+                writer.write(connection, stamp, store.serialize_cdr(build(i, stamp), topic.msgtype))
+
+
+def median_seconds(action: Callable[[Path], object], root: Path) -> float:
+    """Median wall time [s] of REPEATS calls of `action` on fresh targets, after a warm-up."""
+    times = []
+    warm_up = root / "warm-up"
+    warm_up.mkdir()
+    action(warm_up)  # first call: msgdef generation and caches, not timed
+    for k in range(REPEATS):
+        target = root / f"run{k}"
+        target.mkdir()
+        start = time.perf_counter()
+        action(target)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def main() -> None:
+    record = make_record()
+    messages = 6 * N_CONTROLLER + 3 * N_PLANT
+    typestore()  # created once per process; not part of either timing
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        (root / "fast").mkdir()
+        (root / "naive").mkdir()
+        (root / "writer").mkdir()
+        fast = median_seconds(lambda d: write_stage(record, d, "stage"), root / "fast")
+        naive = median_seconds(lambda d: write_naive(record, d / "stage"), root / "naive")
+        # Where write_stage's time goes: the same, minus checking and encoding.
+        encoded = _encode(record, 1, typestore())
+        writer = median_seconds(lambda d: _write_bag(d / "stage", encoded, {}), root / "writer")
+    print(f"messages per stage: {messages}")
+    print(f"write_stage: median {fast:.4f} s of {REPEATS}, {messages / fast:,.0f} messages/s")
+    print(f"naive path:  median {naive:.4f} s of {REPEATS}, {messages / naive:,.0f} messages/s")
+    print(f"ratio naive / write_stage: {naive / fast:.1f}")
+    print(
+        f"of write_stage: writing the pre-encoded messages through rosbags' Writer "
+        f"{writer:.4f} s ({messages / writer:,.0f} messages/s)"
+    )
+
+
+if __name__ == "__main__":
+    main()
