@@ -45,7 +45,7 @@ def random_record(seed: int = 0, n_c: int = 120, n_p: int = 1200) -> StageRecord
         array = getattr(record, name)
         array[:] = rng.normal(scale=100.0, size=array.shape)
     record.saturated[:] = rng.random((n_c, 6)) < 0.3
-    record.phase[:] = rng.integers(0, 3, n_c)
+    record.phase[:] = rng.integers(0, 4, n_c)
     record.contact_detected[:] = rng.random(n_c) < 0.5
     record.delta[:] = rng.random(n_c)
     record.deflection[:] = rng.normal(scale=1e-3, size=(n_p, 6))

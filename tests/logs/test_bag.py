@@ -20,6 +20,7 @@ from rosbags.rosbag2 import Writer
 from fcctl.experiment.record import (
     PHASE_APPROACH,
     PHASE_CONTACT,
+    PHASE_FREE,
     PHASE_TARE,
     PLANT_RATE,
     TF_CHAIN,
@@ -176,8 +177,9 @@ def test_the_bag_is_self_describing(record: StageRecord, tmp_path: Path) -> None
         state = reader.deserialize(first[2], CONTROLLER_STATE)
     assert state.delta == record.delta[0]
     assert list(state.saturated) == record.saturated[0].tolist()
-    assert (state.PHASE_TARE, state.PHASE_APPROACH, state.PHASE_CONTACT) == (
+    assert (state.PHASE_TARE, state.PHASE_FREE, state.PHASE_APPROACH, state.PHASE_CONTACT) == (
         PHASE_TARE,
+        PHASE_FREE,
         PHASE_APPROACH,
         PHASE_CONTACT,
     )
@@ -228,7 +230,7 @@ def test_plain_mcap_reader_sees_ros2_profile_cdr_ros2msg_and_the_counts(
         assert summary.statistics.channel_message_counts[channel.id] == counted[topic.name]
     state_schema = next(s for s in summary.schemas.values() if s.name == CONTROLLER_STATE)
     assert b"float64[3] phi0" in state_schema.data
-    assert b"uint8 PHASE_CONTACT=2" in state_schema.data
+    assert b"uint8 PHASE_CONTACT=3" in state_schema.data
 
 
 # -- (d) determinism ------------------------------------------------------------------------

@@ -5,8 +5,9 @@
 
 # Values of phase (fcctl.experiment.record.PHASE_*).
 uint8 PHASE_TARE=0
-uint8 PHASE_APPROACH=1
-uint8 PHASE_CONTACT=2
+uint8 PHASE_FREE=1
+uint8 PHASE_APPROACH=2
+uint8 PHASE_CONTACT=3
 
 std_msgs/Header header
 
