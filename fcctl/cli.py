@@ -74,6 +74,57 @@ def validate(
     typer.echo(resolved_yaml(loaded.config), nl=False)
 
 
+def _default_out(name: str) -> Path:
+    import time
+
+    return Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+@app.command()
+def simulate(
+    config: Annotated[
+        Path | None,
+        typer.Argument(
+            help="Experiment YAML; default: the paper's point-surface experiment "
+            "(Fig. 9/10), shipped inside the package."
+        ),
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help="Run directory; default runs/NAME-TIME.")
+    ] = None,
+    set_: SetOption = None,
+    stage: Annotated[
+        str | None,
+        typer.Option(
+            help="Compensation stage: none, 4.2, 4.3, 4.4, or all (one run, four "
+            "stages); default: the config's controller.stage."
+        ),
+    ] = None,
+    overwrite: Annotated[
+        bool, typer.Option("--overwrite", help="Replace the contents of an existing --out.")
+    ] = False,
+) -> None:
+    """Simulate an experiment: closed loop, MCAP logs and summary.json in the run directory."""
+    from fcctl.config import STAGES, load_experiment
+    from fcctl.experiment.interrupt import stop_on_signals
+    from fcctl.experiment.report import stage_lines
+    from fcctl.experiment.run_dir import simulate as run
+
+    overrides = list(set_ or [])
+    if stage is not None and stage != "all":
+        overrides.append(f"controller.stage={stage}")
+    loaded = guarded(lambda: load_experiment(config, overrides))
+    stages = list(STAGES) if stage == "all" else [loaded.config.controller.stage]
+    target = out if out is not None else _default_out(loaded.config.name)
+    with stop_on_signals() as flag:
+        result = guarded(lambda: run(loaded, target, stages, should_stop=flag, overwrite=overwrite))
+    for name, metrics in result.summary["stages"].items():
+        typer.echo("\n".join(stage_lines(name, metrics)))
+    typer.echo(f"run directory: {result.directory}  (status: {result.summary['status']})")
+    if result.error is not None:
+        _fail(1, f"run failed: {result.error}")
+
+
 def main() -> None:
     """Console-script entry point."""
     try:

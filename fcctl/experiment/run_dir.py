@@ -1,0 +1,156 @@
+"""A run: one or more stages of an experiment into a run directory (DESIGN.md §5).
+
+    DIR/config.yaml      fully resolved config (every default written out)
+    DIR/summary.json     status and per-stage metrics, rewritten after every stage
+    DIR/<stage>/         one rosbag2 directory per complete stage (metadata.yaml + .mcap)
+    DIR/<stage>.failed/  or .interrupted/: the log of a stage that did not complete
+
+`summary.json` says "running" until the last stage is done, so a run killed hard never looks
+complete; its `status` is "complete" only when every stage completed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fcctl import __version__
+from fcctl.config import LoadedExperiment, resolved_yaml
+from fcctl.config.models import ExperimentConfig
+from fcctl.errors import ConfigError, RunInterrupted, SimulationError
+from fcctl.experiment.metrics import stage_metrics
+from fcctl.experiment.record import COMPLETE
+from fcctl.experiment.runner import StageOutcome, StopCheck, run_stage
+from fcctl.spatial import se3_from_config
+
+SUMMARY = "summary.json"
+CONFIG = "config.yaml"
+
+
+@dataclass
+class RunResult:
+    """What `simulate` did: where, the summary it wrote, and how it ended."""
+
+    directory: Path
+    summary: dict[str, Any]
+    outcomes: dict[str, StageOutcome] = field(default_factory=dict)
+    error: SimulationError | RunInterrupted | None = None
+
+
+def stage_config(config: ExperimentConfig, stage: str) -> ExperimentConfig:
+    """The experiment with its compensation stage set."""
+    controller = config.controller.model_copy(update={"stage": stage})
+    return config.model_copy(update={"controller": controller})
+
+
+def log_name(stage: str, status: str) -> str:
+    """Directory (and MCAP file) name of a stage's log: the stage, marked unless complete."""
+    return stage if status == COMPLETE else f"{stage}.{status}"
+
+
+def prepare_directory(out: Path, overwrite: bool) -> bool:
+    """Create `out`, or empty it with `overwrite`; True if it did not exist before.
+
+    Raises:
+        ConfigError: `out` exists, is not empty, and `overwrite` is False; or is a file.
+    """
+    if out.exists() and not out.is_dir():
+        raise ConfigError.single(str(out), "exists and is not a directory", path="--out")
+    if out.is_dir() and any(out.iterdir()):
+        if not overwrite:
+            raise ConfigError.single(
+                str(out),
+                "exists and is not empty; choose another --out or pass --overwrite",
+                path="--out",
+            )
+        shutil.rmtree(out)
+    created = not out.exists()
+    out.mkdir(parents=True, exist_ok=True)
+    return created
+
+
+def write_json(path: Path, data: dict[str, Any]) -> None:
+    """Write JSON atomically (temporary file + rename): readers never see half a file."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def simulate(
+    loaded: LoadedExperiment,
+    out: Path,
+    stages: Sequence[str],
+    *,
+    should_stop: StopCheck | None = None,
+    overwrite: bool = False,
+    write_logs: bool = True,
+) -> RunResult:
+    """Run the given compensation stages of an experiment into the run directory `out`.
+
+    Stops at the first stage that fails or is interrupted; that stage's log is written under
+    a marked name and the summary says how the run ended.
+
+    Raises:
+        ConfigError: bad output directory or a set-up that cannot be built (the directory is
+            removed again if this call created it).
+    """
+    from fcctl.logs.bag import write_stage
+
+    config = loaded.config
+    created = prepare_directory(out, overwrite)
+    summary: dict[str, Any] = {
+        "fcctl_version": __version__,
+        "name": config.name,
+        "source": loaded.source,
+        "config": CONFIG,
+        "seed": config.seed,
+        "status": "running",
+        "stages": {},
+    }
+    result = RunResult(out, summary)
+    normal = se3_from_config(config.task.goal_pose) * se3_from_config(config.contact.object.offset)
+    normal_world = np.asarray(normal.rotation[:, 2])
+    try:
+        (out / CONFIG).write_text(resolved_yaml(config), encoding="utf-8")
+        write_json(out / SUMMARY, summary)
+        for stage in stages:
+            cfg = stage_config(config, stage)
+            outcome = run_stage(cfg, should_stop=should_stop)
+            record = outcome.record
+            name = log_name(stage, record.status)
+            if write_logs:
+                write_stage(record, out, name, plant_decimation=cfg.logging.plant_decimation)
+            metrics = stage_metrics(record, cfg, normal_world)
+            metrics["log"] = name if write_logs else None
+            metrics["timing"] = {
+                "wall_s": outcome.wall_seconds,
+                "controller_cycle_median_us": (
+                    1e6 * float(np.median(outcome.controller_seconds))
+                    if len(outcome.controller_seconds)
+                    else None
+                ),
+            }
+            metrics["interface_starved_ticks"] = outcome.starved_ticks
+            summary["stages"][stage] = metrics
+            result.outcomes[stage] = outcome
+            if outcome.error is not None:
+                summary["status"] = record.status
+                summary["error"] = str(outcome.error)
+                result.error = outcome.error
+                break
+            write_json(out / SUMMARY, summary)
+        else:
+            summary["status"] = COMPLETE
+        write_json(out / SUMMARY, summary)
+    except ConfigError:
+        if created:
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+    return result
