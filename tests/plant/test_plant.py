@@ -1,0 +1,119 @@
+"""The ground-truth plant: statics of the sensor spring, step convergence, passivity."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from fcctl.config import load_experiment
+from fcctl.experiment.runner import Setup, run_stage
+from fcctl.spatial import skew
+
+IDEAL = ["robot.mode=ideal", "sensor.noise_std=[0,0,0,0,0,0]", "sensor.quantization=[0,0,0,0,0,0]"]
+
+
+def _settle(setup: Setup, seconds: float) -> None:
+    plant = setup.plant
+    hold = np.stack((setup.q0, np.zeros(6), np.zeros(6)))
+    for _ in range(round(seconds / setup.config.plant.step)):
+        plant.step(np.zeros(6), hold)
+
+
+@pytest.mark.parametrize("gravity", [(0, 0, -9.81), (9.81, 0, 0), (0, -9.81, 0), (5, 5, 5)])
+@pytest.mark.parametrize("stiffer", [1.0, 10.0])
+def test_static_deflection_is_compliance_times_wrench(gravity, stiffer) -> None:
+    """The tool settles (dynamically, from zero deflection) where δ = C_s w, with w the wrench
+    that acts at the sensor: the tool's weight f = m ˢR_w g at its centre of mass, which the
+    deflection has moved to ˢT_s'·c. What remains is the linearisation of the rotation
+    (Jlog₃ ≈ I), second order: bounded by |φ|."""
+    loaded = load_experiment(
+        None,
+        [
+            *IDEAL,
+            f"plant.gravity=[{gravity[0]}, {gravity[1]}, {gravity[2]}]",
+            "contact.type=none",
+            "sensor.stiffness_diagonal="
+            + str([k * stiffer for k in (1.95e6, 1.05e6, 1.05e6, 3.643e4, 3.62e4, 3.62e4)]),
+            "sensor.damping_diagonal=[3000, 3000, 3000, 100, 100, 100]",
+        ],
+    )
+    setup = Setup(loaded.config)
+    plant = setup.plant
+    n = plant.ids.n_arm
+    plant.q[n:] = pin.neutral(plant.model)[n:]  # start undeflected
+    _settle(setup, 3.0)
+    assert np.abs(plant.v).max() < 1e-9  # at rest
+    cfg = loaded.config
+    R_w_s = plant.frame_pose(plant.ids.sensor_frame).rotation
+    f = cfg.tool.mass * R_w_s.T @ np.array(gravity, dtype=float)
+    T_s_sp = pin.XYZQUATToSE3(plant.q[n:])
+    com = T_s_sp.translation + T_s_sp.rotation @ np.array(cfg.tool.center_of_mass)
+    wrench = np.concatenate((f, skew(com) @ f))
+    expected = np.linalg.solve(plant.K, wrench)
+    delta = plant.deflection
+    np.testing.assert_allclose(delta[:3], expected[:3], rtol=0, atol=1e-12)  # exact
+    rotation = np.linalg.norm(delta[3:])
+    error = np.linalg.norm(delta[3:] - expected[3:]) / np.linalg.norm(expected[3:])
+    assert error <= rotation  # exact when the tilt is about one axis (an eigenvector of Jlog₃)
+
+
+def _steady_contact_force(substeps: int) -> float:
+    loaded = load_experiment(None, ["task.duration=3.0", f"plant.substeps={substeps}"])
+    record = run_stage(loaded.config).record
+    last = record.plant_time >= 2.0
+    return float(-record.contact_wrench_tcp[last, 2].mean())
+
+
+def test_halving_the_step_changes_the_steady_contact_force_by_under_one_percent() -> None:
+    f_1ms, f_half = _steady_contact_force(1), _steady_contact_force(2)
+    assert f_1ms > 50.0  # in contact, pressing
+    assert abs(f_half - f_1ms) / f_1ms < 0.01
+
+
+def _drop(dissipative: bool, substeps: int) -> np.ndarray:
+    """Energy over a passive drop of the tool onto a surface under its tip (ideal robot holds
+    still): the tool starts 3 mm up on its springs, falls, bounces and slides sideways."""
+    damping = "[1000, 800, 800, 30, 40, 40]" if dissipative else "[0, 0, 0, 0, 0, 0]"
+    loaded = load_experiment(
+        None,
+        [
+            *IDEAL,
+            "task.approach.distance=0",
+            "task.approach.overtravel=0",
+            f"plant.substeps={substeps}",
+            # object frame z (into the object) along tcp x, i.e. down: a floor 0.2 mm under the tip
+            "contact.object.offset={position: [0.0002, 0.0, 0.0], rotvec: [0.0, 1.5707963, 0.0]}",
+            "contact.object.stiffness=null",
+            f"contact.damping={2000 if dissipative else 0}",
+            f"contact.friction.coefficient={0.3 if dissipative else 0}",
+            f"contact.friction.stick_damping={2000 if dissipative else 0}",
+            f"sensor.damping_diagonal={damping}",
+        ],
+    )
+    setup = Setup(loaded.config)
+    plant = setup.plant
+    n = plant.ids.n_arm
+    plant.q[n] -= 3e-3  # lift the tool (sensor x points down)
+    plant.v[n + 1] = 0.05  # and give it a sideways velocity
+    hold = np.stack((setup.q0, np.zeros(6), np.zeros(6)))
+    energy = []
+    touches = 0
+    for _ in range(400):
+        plant.step(np.zeros(6), hold)
+        touches += plant.contact.in_contact
+        energy.append(plant.energy())
+    assert touches > 10
+    return np.array(energy) - energy[0]
+
+
+def test_a_passive_drop_creates_no_energy() -> None:
+    """Frictionless and undamped, the energy is conserved up to the integrator's O(h)
+    oscillation, which halves with the step (so no model term is a source); with friction
+    and dampers it never rises above its start by more than that and ends lower."""
+    swing_h = np.abs(_drop(False, 4)).max()
+    swing_h2 = np.abs(_drop(False, 8)).max()
+    assert swing_h2 < 0.6 * swing_h
+    dissipative = _drop(True, 8)
+    assert dissipative.max() <= swing_h2
+    assert dissipative[-1] < -10 * swing_h2
