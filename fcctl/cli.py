@@ -74,6 +74,28 @@ def validate(
     typer.echo(resolved_yaml(loaded.config), nl=False)
 
 
+@app.command("design-sensor")
+def design_sensor(
+    spec: Annotated[
+        Path,
+        typer.Argument(help="Design spec (YAML), e.g. configs/sensors/large_scale_2x3.yaml."),
+    ],
+    out: Annotated[
+        Path,
+        typer.Option(
+            "--out",
+            help="Output directory: sensor.yaml (use as `sensor: {design: ...}`) and layout.png.",
+        ),
+    ],
+) -> None:
+    """Design a large compliant sensor from measurement units and external springs (paper §5)."""
+    from fcctl.sensor_design import write_sensor_design
+
+    written = guarded(lambda: write_sensor_design(spec, out))
+    typer.echo(written.table)
+    typer.echo(f"\nwrote {written.sensor_file} and {written.figure_file}")
+
+
 def main() -> None:
     """Console-script entry point."""
     try:

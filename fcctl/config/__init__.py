@@ -7,9 +7,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-from pydantic import TypeAdapter, ValidationError
-
 from fcctl.config.loader import (
     DEFAULT_EXPERIMENT,
     YamlDocument,
@@ -24,9 +21,7 @@ from fcctl.config.models import (
     STAGES,
     ExperimentConfig,
     Matrix6,
-    PositiveVec6,
     Stage,
-    check_stiffness_matrix,
     cross_field_problems,
 )
 from fcctl.errors import ConfigError, Problem
@@ -91,30 +86,10 @@ def _resolve_files(config: ExperimentConfig, doc: YamlDocument) -> ExperimentCon
 
 
 def _read_sensor_design(path: Path) -> tuple[Matrix6, tuple[float, ...] | None]:
-    """Stiffness (and range, when given) from a `fcctl design-sensor` result."""
-    doc = read_yaml(path)
-    data = doc.data
-    if "stiffness_matrix" not in data:
-        raise ConfigError.single(
-            str(path), "sensor design has no key 'stiffness_matrix'", line=1, column=1
-        )
-    problems = []
-    try:
-        matrix = TypeAdapter(Matrix6).validate_python(data["stiffness_matrix"])
-        check_stiffness_matrix(np.array(matrix))
-    except (ValidationError, ValueError) as exc:
-        location, dotted = doc.locate(("stiffness_matrix",))
-        problems.append(Problem(location, dotted, str(exc).splitlines()[0]))
-    design_range = None
-    if "range" in data:
-        try:
-            design_range = TypeAdapter(PositiveVec6).validate_python(data["range"])
-        except ValidationError as exc:
-            location, dotted = doc.locate(("range",))
-            problems.append(Problem(location, dotted, str(exc).splitlines()[0]))
-    if problems:
-        raise ConfigError(problems)
-    return matrix, design_range
+    """Stiffness (and range) from a `fcctl design-sensor` result or a design spec."""
+    from fcctl.sensor_design import stiffness_from_design_file
+
+    return stiffness_from_design_file(path)
 
 
 def resolved_yaml(config: ExperimentConfig) -> str:

@@ -1,5 +1,18 @@
-"""Design of a large compliant force-torque sensor from small units and springs (paper §5)."""
+"""Design of a large compliant force-torque sensor from small units and springs (paper §5).
 
+`design_from_file(spec)` computes a design spec, `write_sensor_design(spec, out)` also writes
+`sensor.yaml` (key `stiffness_matrix`, for `sensor: {design: ...}` in an experiment) and the
+layout figure, and `stiffness_from_design_file(path)` is what the experiment loader calls.
+"""
+
+from fcctl.sensor_design.files import (
+    SENSOR_FILE,
+    WrittenDesign,
+    design_from_file,
+    sensor_file_text,
+    stiffness_from_design_file,
+    write_sensor_design,
+)
 from fcctl.sensor_design.model import (
     LoadCase,
     SensorDesign,
@@ -12,12 +25,18 @@ from fcctl.sensor_design.model import (
 from fcctl.sensor_design.spec import SensorDesignSpec
 
 __all__ = [
+    "SENSOR_FILE",
     "LoadCase",
     "SensorDesign",
     "SensorDesignSpec",
     "SpecError",
+    "WrittenDesign",
+    "design_from_file",
     "design_sensor",
+    "sensor_file_text",
     "spring_stiffness_matrix",
     "springs_stiffness_matrix",
+    "stiffness_from_design_file",
     "units_stiffness_matrix",
+    "write_sensor_design",
 ]
