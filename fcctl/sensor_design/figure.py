@@ -52,7 +52,7 @@ def layout_figure(design: SensorDesign) -> Figure:
 
 
 def _ring_of(design: SensorDesign) -> np.ndarray:
-    """Ring index (0 or 1) of each spring, for colours: by side of the moving flange."""
+    """Ring index of each spring by its side of the moving flange: 0 for x ≤ 0, 1 for x > 0."""
     return (design.positions[:, 0] > 0.0).astype(int)
 
 
@@ -105,7 +105,7 @@ def _cross_section(ax: Any, design: SensorDesign) -> None:
     for i, (x, y, z) in enumerate(positions):
         # z right and x down put -y out of the page: springs at y > 0 are behind, drawn faint
         alpha = 1.0 if y <= 1e-9 * radius else 0.3
-        direction = 1.0 if x > 0.0 else -1.0
+        direction = 1.0 if ring[i] else -1.0  # springs of ring 1 above the flange
         start = direction * max(abs(x), plate / 2)  # on the face of the moving flange
         end = start + direction * length  # the nut on the stud
         colour = (_SPRING, _SPRING_2)[ring[i]]
@@ -116,12 +116,10 @@ def _cross_section(ax: Any, design: SensorDesign) -> None:
         ax.add_patch(
             Rectangle((z - nut[0] / 2, end - nut[1] / 2), *nut, color="k", alpha=alpha, zorder=3)
         )
-    middle = np.sign(positions[:, 0]) * (
-        np.maximum(np.abs(positions[:, 0]), plate / 2) + length / 2
-    )
+    middle = (2 * ring - 1) * (np.maximum(np.abs(positions[:, 0]), plate / 2) + length / 2)
     for (z, x), numbers in _shared_labels(positions[:, 2], middle).items():
         ax.annotate(numbers, (z + 0.06 * radius, x), fontsize=9)
-    ax.plot([], [], color=_SPRING, lw=2.0, label="springs, ring 1 (x < 0)")
+    ax.plot([], [], color=_SPRING, lw=2.0, label="springs, ring 1 (x ≤ 0)")
     if ring.any():
         ax.plot([], [], color=_SPRING_2, lw=2.0, label="springs, ring 2 (x > 0)")
     ax.plot([], [], color="k", lw=1.0, label="threaded studs with nuts (pre-stress)")
@@ -167,7 +165,7 @@ def _axial_view(ax: Any, design: SensorDesign) -> None:
             edgecolors=colour,
             linewidths=2.0,
             marker=marker,
-            label=f"ring {r_index + 1} ({'x < 0' if r_index == 0 else 'x > 0'})",
+            label=f"ring {r_index + 1} ({'x ≤ 0' if r_index == 0 else 'x > 0'})",
             zorder=3 - r_index,
         )
     for (y, z), numbers in _shared_labels(positions[:, 1], positions[:, 2]).items():

@@ -25,7 +25,6 @@ import numpy as np
 
 from fcctl.sensor_design.spec import (
     AXES,
-    LOAD_UNITS,
     PatternSpec,
     SensorDesignSpec,
     SpringsSpec,
@@ -481,7 +480,6 @@ def _drop_small(vector: np.ndarray, reference: np.ndarray) -> np.ndarray:
 
 __all__ = [
     "DIRECTIONS",
-    "LOAD_UNITS",
     "LoadCase",
     "SensorDesign",
     "SpecError",

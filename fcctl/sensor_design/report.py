@@ -5,10 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from fcctl.sensor_design.model import SensorDesign
-from fcctl.sensor_design.spec import AXES
+from fcctl.sensor_design.spec import AXES, LOAD_UNITS
 
 _STIFFNESS_UNITS = ("N/m", "N/m", "N/m", "N m/rad", "N m/rad", "N m/rad")
-_LOAD_UNITS = ("N", "N", "N", "N m", "N m", "N m")
 
 
 def design_table(design: SensorDesign) -> str:
@@ -37,7 +36,7 @@ def design_table(design: SensorDesign) -> str:
             f"{axis:<5}{'±' + f'{shown:.3g}' + (' mm' if j < 3 else '°'):>11}"
             f"{design.stiffness_matrix[j, j]:>13.4g} {_STIFFNESS_UNITS[j]:<7}"
             f"{design.springs_stiffness[j, j]:>12.4g}{design.units_stiffness[j, j]:>12.4g}"
-            f"{design.load_at_range[j]:>11.4g} {_LOAD_UNITS[j]:<4}"
+            f"{design.load_at_range[j]:>11.4g} {LOAD_UNITS[j]:<4}"
             f"{weight.utilisation[j]:>13.1%}{loaded.utilisation[j]:>9.1%}"
         )
     critical = design.load_cases[design.critical_case]

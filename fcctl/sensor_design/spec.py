@@ -26,7 +26,6 @@ from fcctl.config.models import (
 
 AXES = ("x", "y", "z", "α", "β", "γ")
 LOAD_UNITS = ("N", "N", "N", "N m", "N m", "N m")
-DEFLECTION_UNITS = ("m", "m", "m", "rad", "rad", "rad")
 
 
 class MeasurementUnitsSpec(Model):

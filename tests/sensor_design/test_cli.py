@@ -187,6 +187,20 @@ def test_explicit_positions_that_cannot_work(
     assert f": {message}" in output.splitlines()[0]
 
 
+def test_explicit_positions_are_designed(spec_variant: Variant, tmp_path: Path) -> None:
+    text = SHIPPED_SPEC.read_text(encoding="utf-8")
+    layout = text[text.index("  pattern:\n") : text.index("  free_length:")]
+    positions = "[[0.0, 0.25, 0.0], [0.0, -0.25, 0.0], [0.0, 0.0, 0.25], [0.0, 0.0, -0.25]]"
+    path, _ = spec_variant(
+        (layout, f"  positions: {positions}\n  stiffness: {{axial: 2.0e5, lateral: 1.0e5}}\n")
+    )
+    code, output = run(path, tmp_path / "out")
+    assert code == 0, output
+    assert "4 springs parallel to x" in output
+    assert "α            ±2°    2.543e+04 N m/rad" in output  # 4 r² syz + 429.7, r = 0.25 m
+    assert (tmp_path / "out" / "layout.png").is_file()
+
+
 def test_missing_spec_file_exits_2(tmp_path: Path) -> None:
     code, output = run(tmp_path / "nope.yaml", tmp_path / "out")
     assert (code, output.strip()) == (2, f"error: {tmp_path / 'nope.yaml'}: no such file")

@@ -235,3 +235,15 @@ def test_units_in_series_add_their_compliances() -> None:
     stiffness = units_stiffness_matrix(unit, 2)
     np.testing.assert_allclose(np.linalg.inv(stiffness), 2 * np.linalg.inv(np.diag(unit)))
     np.testing.assert_allclose(np.diag(stiffness)[[0, 3, 4]], [1.5e5, 429.718, 200.535], rtol=1e-5)
+
+
+def test_asymmetric_layout_couples_force_and_tilt() -> None:
+    # Hand derivation: row x of X_i is (1, 0, 0, 0, z_i, -y_i), so K_xβ = sx Σ z_i and
+    # K_xγ = -sx Σ y_i; here only the fifth spring breaks the symmetry.
+    positions = np.array(
+        [[0.0, 0.25, 0.0], [0.0, -0.25, 0.0], [0.0, 0.0, 0.25], [0.0, 0.0, -0.25], [0.02, 0.1, 0.1]]
+    )
+    stiffness = springs_stiffness_matrix(positions, 2.0e5, 1.0e5)
+    assert stiffness[0, 4] == pytest.approx(2.0e5 * 0.1, rel=1e-12)
+    assert stiffness[0, 5] == pytest.approx(-2.0e5 * 0.1, rel=1e-12)
+    assert stiffness[2, 4] == pytest.approx(-1.0e5 * 0.02, rel=1e-12)  # lateral z at x = 0.02
