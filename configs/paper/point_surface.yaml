@@ -32,15 +32,14 @@ sensor:
   flange_to_sensor:                  # ᶠT_s: sensor 8 cm below the flange, its x on the flange z
     position: [0.0, 0.0, 0.08]
     rotvec: [0.0, -1.5707963267948966, 0.0]
-  # §5 large-scale sensor: 2 x 3 springs on r = 0.2 m with sx = 3.0e5 N/m (1/6 of 3.6 kN at the
-  # 2 mm range, eq. 31) and syz = 1.5e5 N/m, in parallel with two measurement units in series
-  # (300 N/mm and 7 N m/° each, 15 N m/° about the main axis):
-  #   kx = 6 sx + 1.5e5, ky = kz = 6 syz + 1.5e5                            (31)-(33)
-  #   kα = 6 r² syz + 430, kβ = kγ = 3 r² sx + 200                          (34)-(36)
-  # A 100 N push with the 0.35 m lever tilts the sensor by about 1 mrad, as in §6.
-  stiffness_diagonal: [1.95e6, 1.05e6, 1.05e6, 3.643e4, 3.62e4, 3.62e4]
+  # The §5 large-scale sensor, computed from its design spec on load (fcctl design-sensor):
+  # 2 x 3 springs on r = 0.2 m, sx = 3.0e5 N/m (1/6 of 3.6 kN at the 2 mm range, eq. 31),
+  # syz = 1.5e5 N/m, in parallel with two measurement units in series (300 N/mm and 7 N m/°
+  # each): stiffness diag(1.95e6, 1.05e6, 1.05e6 N/m, 3.643e4, 3.629e4, 3.629e4 N m/rad),
+  # range ±2 mm, ±2° (twice one unit). A 100 N push with the 0.35 m lever tilts the sensor by
+  # about 1 mrad, as in §6.
+  design: ../sensors/large_scale_2x3.yaml
   damping_diagonal: [1000.0, 800.0, 800.0, 30.0, 40.0, 40.0]  # elastomer springs: ζ ≈ 0.05
-  range: [2.0e-3, 2.0e-3, 2.0e-3, 0.0349, 0.0349, 0.0349]     # ±2 mm, ±2°: twice one unit
   noise_std: [1.0e-6, 1.0e-6, 1.0e-6, 1.0e-5, 1.0e-5, 1.0e-5]  # 1 µm, 10 µrad deflection noise
   bias: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
   quantization: [0.5e-6, 0.5e-6, 0.5e-6, 5.0e-6, 5.0e-6, 5.0e-6]

@@ -65,11 +65,9 @@ def test_missing_key_points_at_its_section(point_surface_path: Path, tmp_path: P
 
 
 def test_out_of_range_value_and_sequence_item(point_surface_path: Path, tmp_path: Path) -> None:
-    text = _edit(
-        point_surface_path, "range: [2.0e-3, 2.0e-3, 2.0e-3,", "range: [2.0e-3, -2.0e-3, 2.0e-3,"
-    )
+    text = _edit(point_surface_path, "noise_std: [1.0e-6, 1.0e-6,", "noise_std: [1.0e-6, -1.0e-6,")
     (msg,) = _errors(text, tmp_path)
-    assert ": sensor.range.1: Input should be greater than 0 (got -0.002)" in msg
+    assert ": sensor.noise_std.1: Input should be greater than or equal to 0 (got -1e-06)" in msg
 
 
 def test_several_errors_are_all_reported(point_surface_path: Path, tmp_path: Path) -> None:

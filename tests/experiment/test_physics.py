@@ -86,7 +86,7 @@ def _natural_frequencies() -> np.ndarray:
     """Modes of the rigid tool on the sensor springs with the flange held [Hz]."""
     config = load_experiment(CONFIGS / "examples" / "free_space.yaml").config
     M = MountGeometry.from_config(config).tool_inertia.matrix()
-    K = np.diag(config.sensor.stiffness_diagonal)
+    K = np.array(config.sensor.stiffness_matrix)
     return np.sort(np.sqrt(np.linalg.eigvals(np.linalg.solve(M, K)).real)) / (2 * np.pi)
 
 

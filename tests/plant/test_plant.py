@@ -33,6 +33,7 @@ def test_static_deflection_is_compliance_times_wrench(gravity, stiffer) -> None:
             *IDEAL,
             f"plant.gravity=[{gravity[0]}, {gravity[1]}, {gravity[2]}]",
             "contact.type=none",
+            "sensor.design=null",
             "sensor.stiffness_diagonal="
             + str([k * stiffer for k in (1.95e6, 1.05e6, 1.05e6, 3.643e4, 3.62e4, 3.62e4)]),
             "sensor.damping_diagonal=[3000, 3000, 3000, 100, 100, 100]",

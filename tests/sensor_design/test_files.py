@@ -46,8 +46,11 @@ def test_experiment_loads_the_written_design(written: Path) -> None:
     assert sensor.design is None  # resolved into the matrix
     expected = design_from_file(SHIPPED_SPEC).stiffness_matrix
     np.testing.assert_array_equal(np.array(sensor.stiffness_matrix), expected)
-    # point_surface.yaml sets sensor.range itself, which wins over the design's
-    assert sensor.range == (2.0e-3, 2.0e-3, 2.0e-3, 0.0349, 0.0349, 0.0349)
+    # point_surface.yaml takes the range from its design; a range set explicitly wins
+    np.testing.assert_array_equal(sensor.range, design_from_file(SHIPPED_SPEC).range)
+    explicit = "sensor.range=[1.0e-3, 1.0e-3, 1.0e-3, 0.01, 0.01, 0.01]"
+    own = load_experiment(None, [USE_DESIGN, f"sensor.design={written}", explicit]).config
+    assert own.sensor.range == (1.0e-3, 1.0e-3, 1.0e-3, 0.01, 0.01, 0.01)
 
 
 def test_experiment_loads_a_design_spec_computed_on_load() -> None:
