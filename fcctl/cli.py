@@ -147,6 +147,17 @@ def design_sensor(
     typer.echo(f"\nwrote {written.sensor_file} and {written.figure_file}")
 
 
+@app.command()
+def bench(
+    runs: Annotated[int, typer.Option(min=1, help="Repetitions; medians are reported.")] = 5,
+) -> None:
+    """Benchmark the 12 s point-surface experiment: simulation, logs, controller cycle."""
+    from fcctl.bench import run_benchmarks
+
+    result = guarded(lambda: run_benchmarks(runs))
+    typer.echo("\n".join(result.lines()))
+
+
 def main() -> None:
     """Console-script entry point."""
     try:

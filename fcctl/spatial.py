@@ -74,3 +74,14 @@ def tcp_compliance(sensor_compliance: np.ndarray, T_s_a: pin.SE3) -> np.ndarray:
 def skew(v: np.ndarray) -> np.ndarray:
     """[v]×, so that skew(a) @ b = a × b."""
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def rotate_inverse(quaternions: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """Rows Rᵢᵀ vᵢ for unit quaternions (qx, qy, qz, qw) of Rᵢ, vectorised over rows.
+
+    v' = v + 2w (u × v) + 2 u × (u × v) with u = −(qx, qy, qz): the conjugate rotation.
+    """
+    u = -quaternions[:, :3]
+    w = quaternions[:, 3:4]
+    t = 2.0 * np.cross(u, vectors)
+    return np.asarray(vectors + w * t + np.cross(u, t))

@@ -21,6 +21,7 @@ controller:
   compliance_model: tcp_coupled
   # The face can turn the tool only by its torque, at most f_n × face_radius ≈ 15 N m: that
   # deflects the sensor by 0.4 mrad, so each filter time constant aligns about that much. A
-  # faster outer loop than the paper's 0.15 s aligns 10 mrad within the run; 0.03 s is
-  # unstable with the 10 ms interface and its one cycle of latency.
-  filter_time_constant: 0.05
+  # faster outer loop than the paper's 0.15 s aligns 10 mrad within the run (0.04-0.06 s do,
+  # 0.08 s does not yet); 0.03 s is unstable with the 10 ms interface and its one cycle of
+  # latency, so 0.06 s keeps a margin.
+  filter_time_constant: 0.06

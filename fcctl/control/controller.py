@@ -11,6 +11,7 @@ Cycle: tare → x_a from forward kinematics → object pose (10)-(13) → desire
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,7 +29,7 @@ from fcctl.control.desired_pose import (
 from fcctl.experiment.record import PHASE_APPROACH, PHASE_CONTACT, PHASE_FREE, PHASE_TARE
 from fcctl.experiment.task import Reference
 from fcctl.robot.arm import ArmKinematics, MountGeometry
-from fcctl.robot.inner_loop import Segment
+from fcctl.robot.inner_loop import LazyKnots, Segment
 from fcctl.spatial import deflection_to_se3, skew, wrench_transform
 
 
@@ -126,7 +127,7 @@ class ForceController:
         s = 1.0 if self.ramp == 0.0 else min(1.0, (t - self.contact_time) / self.ramp)
         return np.asarray(s * self.wrench_goal)
 
-    def predicted_segment(self, T_w_d: pin.SE3, raw: pin.SE3) -> tuple[pin.SE3, ...]:
+    def predicted_segment(self, T_w_d: pin.SE3, raw: pin.SE3) -> Sequence[pin.SE3]:
         """Knots at t + i·T0 (i = 1..H): the smoothed desired pose approaching `raw`.
 
         For a stationary object the raw desired pose is maintained (§2); the segment is the
@@ -134,9 +135,8 @@ class ForceController:
         jumps a plain hold would cause at every cycle.
         """
         twist = pin.log6(T_w_d.inverse() * raw).vector
-        return tuple(
-            T_w_d * pin.exp6(twist * (1.0 - self.keep**i)) for i in range(1, self.horizon + 1)
-        )
+        keep = self.keep
+        return LazyKnots(self.horizon, lambda i: T_w_d * pin.exp6(twist * (1.0 - keep ** (i + 1))))
 
     # -- the cycle -------------------------------------------------------------------------
     def cycle(self, t: float, reading: np.ndarray, q_measured: np.ndarray) -> CycleOutput:
@@ -181,9 +181,8 @@ class ForceController:
             w_d = np.zeros(6)
             T_w_d = T_w_r
             # The programmed path is known ahead: the segment predicts it (§2).
-            knots = tuple(
-                self.reference.pose(t + (i + 1) * self.period) for i in range(self.horizon)
-            )
+            reference, period = self.reference, self.period
+            knots = LazyKnots(self.horizon, lambda i: reference.pose(t + (i + 1) * period))
         self.T_w_d = T_w_d
         R_w_a = T_w_a.rotation
         segment = Segment(

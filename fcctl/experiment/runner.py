@@ -25,7 +25,7 @@ from fcctl.plant.measurement import SensorReadout
 from fcctl.plant.multibody import Plant, sensor_stiffness
 from fcctl.robot.arm import ArmKinematics, MountGeometry, load_arm
 from fcctl.robot.inner_loop import InnerLoop, JointServo, payload_model
-from fcctl.spatial import pose7, se3_from_config
+from fcctl.spatial import pose7, rotate_inverse, se3_from_config
 
 StopCheck = Callable[[], str | None]
 
@@ -94,7 +94,11 @@ class Setup:
             self.mount,
             self.K,
         )
-        self.readout = SensorReadout(config.sensor, np.random.default_rng(config.seed))
+        cycles = -(
+            -round(config.task.duration / config.plant.step)
+            // round(config.interface.period / config.plant.step)
+        )
+        self.readout = SensorReadout(config.sensor, np.random.default_rng(config.seed), cycles)
 
 
 def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None) -> StageOutcome:
@@ -187,12 +191,16 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
             rec.joint_effort[i] = tau
             rec.deflection[i] = plant.step_deflection
             rec.tcp_pose[i] = plant.tip_pose7
-            rec.contact_wrench_tcp[i] = plant.contact_wrench_tcp
+            rec.contact_wrench_tcp[i] = plant.contact_wrench_world  # to the tcp frame below
         else:
             i = n_steps
     except (SimulationError, RunInterrupted) as exc:
         error = exc
     wall = wallclock.perf_counter() - start
+    n_rec = n_steps if error is None else i
+    wrench, quat = rec.contact_wrench_tcp[:n_rec], rec.tcp_pose[:n_rec, 3:]
+    wrench[:, :3] = rotate_inverse(quat, wrench[:, :3])  # world → real tcp frame, in bulk
+    wrench[:, 3:] = rotate_inverse(quat, wrench[:, 3:])
     if error is None:
         return StageOutcome(rec, None, cycle_seconds, wall, inner.starved_ticks)
     record = rec.truncated(i_cycle, i)

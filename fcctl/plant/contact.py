@@ -25,7 +25,12 @@ LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 class ObjectState:
-    """Pose and motion of the object's contact frame; integrates its suspension."""
+    """Pose and motion of the object's contact frame; integrates its suspension.
+
+    The contact frame moves without turning: its origin is origin0 + R·offset, with the
+    offset (conveyor travel and suspension travel along z) kept in object coordinates as
+    floats, which is all the per-step contact computation needs.
+    """
 
     def __init__(self, config: ContactConfig, T_w_o: pin.SE3) -> None:
         obj = config.object
@@ -33,29 +38,36 @@ class ObjectState:
         self.Rt = self.R.T.copy()
         self.normal = self.R[:, 2].copy()
         self.origin0 = np.array(T_w_o.translation)
-        self.conveyor = np.array(obj.velocity, dtype=float)
-        self.moving = bool(np.any(self.conveyor != 0.0))
+        # Conveyor velocity in object coordinates [m/s].
+        self.cx, self.cy, self.cz = (self.Rt @ np.array(obj.velocity, dtype=float)).tolist()
         self.stiffness = obj.stiffness
         self.damping = obj.damping
         self.mass = obj.mass
         self.x = 0.0  # suspension travel along the normal [m]
         self.xd = 0.0
         self.time = 0.0
-        self.position = self.origin0.copy()  # origin of the contact frame now, world [m]
-        self.velocity = self.conveyor.copy()  # its velocity, world [m/s]
 
-    def advance(self, force_on_object: np.ndarray | None, h: float) -> None:
-        """Semi-implicit Euler step of the suspension under the contact force [N, world]."""
+    def offset(self) -> tuple[float, float, float]:
+        """Origin of the contact frame now, relative to its start, object coordinates [m]."""
+        t = self.time
+        return self.cx * t, self.cy * t, self.cz * t + self.x
+
+    def offset_velocity(self) -> tuple[float, float, float]:
+        return self.cx, self.cy, self.cz + self.xd
+
+    @property
+    def position(self) -> np.ndarray:
+        """Origin of the contact frame now, world [m]."""
+        return np.asarray(self.origin0 + self.R @ np.array(self.offset()))
+
+    def advance(self, normal_force: float, h: float) -> None:
+        """Semi-implicit Euler step of the suspension under the contact force on the object
+        along its normal [N]."""
         self.time += h
         if self.stiffness is not None:
-            f_n = 0.0 if force_on_object is None else float(force_on_object @ self.normal)
-            f = f_n - self.stiffness * self.x - self.damping * self.xd
+            f = normal_force - self.stiffness * self.x - self.damping * self.xd
             self.xd += h * f / self.mass
             self.x += h * self.xd
-            self.position = self.origin0 + self.conveyor * self.time + self.x * self.normal
-            self.velocity = self.conveyor + self.xd * self.normal
-        elif self.moving:
-            self.position = self.origin0 + self.conveyor * self.time
 
     def energy(self) -> float:
         """Kinetic and spring energy of the suspension [J] (the conveyor motion is imposed)."""
@@ -86,6 +98,7 @@ class Contact:
         self.anchor_torsion = 0.0  # stick angle about the normal [rad]
         self.in_contact = False
         self.penetration = 0.0
+        self.normal_force = 0.0  # on the object along its normal, last touching step [N]
         self.wrench = np.zeros(6)  # on the tool at the tip, world frame [N, N m]
 
     def update(self, tip: pin.SE3, model: pin.Model, data: pin.Data, frame: int) -> bool:
@@ -101,7 +114,9 @@ class Contact:
         if self.kind == "none":
             return False
         obj = self.obj
-        rx, ry, pen = (obj.Rt @ (tip.translation - obj.position)).tolist()
+        rx, ry, pen = (obj.Rt @ (tip.translation - obj.origin0)).tolist()
+        ox, oy, oz = obj.offset()
+        rx, ry, pen = rx - ox, ry - oy, pen - oz
         self.penetration = pen
         wall = self.kind == "form_fit" and pen > -self.hole_depth and rx * rx + ry * ry > self.b2
         if pen <= 0.0 and not wall:
@@ -109,7 +124,9 @@ class Contact:
             self.in_contact = False
             return False
         vel = pin.getFrameVelocity(model, data, frame, LWA)
-        vx, vy, vz = (obj.Rt @ (vel.linear - obj.velocity)).tolist()
+        vx, vy, vz = (obj.Rt @ vel.linear).tolist()
+        ux, uy, uz = obj.offset_velocity()
+        vx, vy, vz = vx - ux, vy - uy, vz - uz
         fx = fy = fn = 0.0
         if pen > 0.0:
             fn = self.k * pen + self.c * vz
@@ -133,6 +150,7 @@ class Contact:
                 self.anchor_torsion = float(pin.log3(R_rel)[2])
         if fn == 0.0 and fx == 0.0 and fy == 0.0:
             return False
+        self.normal_force = fn
         self.wrench[:3] = obj.R @ np.array((fx, fy, -fn))
         self.wrench[3:] = 0.0 if torque is None else torque
         return True

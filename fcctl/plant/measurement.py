@@ -15,17 +15,19 @@ class SensorReadout:
     Latency is applied by the caller, which reads the true deflection of an earlier step.
     """
 
-    def __init__(self, config: SensorConfig, rng: np.random.Generator) -> None:
+    def __init__(self, config: SensorConfig, rng: np.random.Generator, readings: int) -> None:
         self.range = np.array(config.range, dtype=float)
-        self.noise = np.array(config.noise_std, dtype=float)
+        # All the run's noise drawn at once (one call instead of one per cycle; same stream).
+        self.noise = rng.standard_normal((readings, 6)) * np.array(config.noise_std, dtype=float)
+        self.count = 0
         self.bias = np.array(config.bias, dtype=float)
         self.quantum = np.array(config.quantization, dtype=float)
         self.quantized = self.quantum > 0.0
-        self.rng = rng
 
     def read(self, deflection: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Reading and per-axis saturation flags for a true deflection (p [m], φ [rad])."""
-        raw = deflection + self.bias + self.noise * self.rng.standard_normal(6)
+        raw = deflection + self.bias + self.noise[self.count]
+        self.count += 1
         saturated = np.abs(raw) > self.range
         reading = np.clip(raw, -self.range, self.range)
         q = self.quantized

@@ -12,6 +12,7 @@ Integration is semi-implicit (symplectic) Euler at `plant.step / plant.substeps`
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -99,10 +100,11 @@ class Plant:
         self.tau = np.zeros(self.model.nv)
         self._Jd = np.zeros((6, 6))  # J_δ = diag(R, Jlog3(R)), reused every step
         # Observed at the beginning of the last step: true deflection, real tcp pose (7) and
-        # the contact wrench on the tool at the tcp, tcp frame.
+        # the contact wrench on the tool at the tcp, world frame.
         self.step_deflection = np.zeros(6)
         self.tip_pose7 = np.zeros(7)
-        self.contact_wrench_tcp = np.zeros(6)
+        self.contact_wrench_world = np.zeros(6)  # on the tool at the tip, world frame
+        self._no_wrench = np.zeros(6)
         self.limit = np.array(config.sensor.range) * config.plant.max_deflection_factor
 
     # --- set-up -------------------------------------------------------------------------
@@ -190,22 +192,12 @@ class Plant:
         contact = self.contact
         touching = contact.update(tip, model, data, ids.tcp_frame)
         if touching:
-            wrench = contact.wrench
             J = pin.computeFrameJacobian(model, data, q, ids.tcp_frame, LWA)
-            tau += J.T @ wrench
-            force_on_object = -wrench[:3]
-        else:
-            force_on_object = None
+            tau += J.T @ contact.wrench
         if observe:  # ground truth at the beginning of the step, for the record
             self.step_deflection = delta.copy()
             self.tip_pose7 = pin.SE3ToXYZQUAT(tip)
-            if touching:
-                R_t = tip.rotation.T
-                self.contact_wrench_tcp = np.concatenate(
-                    (R_t @ contact.wrench[:3], R_t @ contact.wrench[3:])
-                )
-            else:
-                self.contact_wrench_tcp = np.zeros(6)
+            self.contact_wrench_world = contact.wrench.copy() if touching else self._no_wrench
         if arm_motion is None:
             a = pin.aba(model, data, q, v, tau)
             v += h * a
@@ -222,18 +214,18 @@ class Plant:
         if arm_motion is not None:
             q_new[:n] = arm_motion[0]
         self.q = q_new
-        self.object.advance(force_on_object, h)
+        self.object.advance(contact.normal_force if touching else 0.0, h)
         self.time += h
 
     def check(self) -> None:
         """Raise SimulationError if the state is not finite or the sensor deflection diverged."""
-        if not (np.all(np.isfinite(self.q)) and np.all(np.isfinite(self.v))):
+        if not math.isfinite(float(self.q.sum() + self.v.sum())):  # NaN and ∞ propagate
             raise SimulationError("state is not finite", time=self.time, quantity="plant state")
-        delta = self.deflection
+        delta = self.step_deflection
         over = np.abs(delta) > self.limit
-        if np.any(over):
-            axis = ("x", "y", "z", "α", "β", "γ")[int(np.argmax(over))]
+        if over.any():
             i = int(np.argmax(over))
+            axis = ("x", "y", "z", "α", "β", "γ")[i]
             unit = "m" if i < 3 else "rad"
             raise SimulationError(
                 f"sensor deflection {delta[i]:.4g} {unit} exceeds {self.limit[i]:.4g} {unit} "

@@ -136,12 +136,15 @@ class ArmKinematics:
         for _ in range(max_iter):
             T = self.tcp_pose(q)
             err_local = pin.log6(T.inverse() * T_w_a).vector  # in the tcp frame
-            if float(err_local @ err_local) < tol * tol:
+            size = float(err_local @ err_local)
+            if size < tol * tol:
                 return q
             J_a = self.tcp_jacobian_local(q)
             # Gauss-Newton on the tcp-local error (Jlog6 ≈ I for the small steps of a warm
             # start); damped least squares keeps it defined near singular poses.
             q = q + J_a.T @ solve(J_a @ J_a.T + self._damping, err_local)
+            if size < 1e-12:  # |err| < 1e-6: the step leaves an error of order |err|² < tol
+                return q
         raise ValueError(
             f"inverse kinematics did not converge for target position {T_w_a.translation} m"
         )

@@ -10,7 +10,9 @@ feed-forward τcd = Jᵀ fd of §2.1.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import overload
 
 import numpy as np
 import pinocchio as pin
@@ -27,14 +29,39 @@ class Segment:
     Attributes:
         sent_at: controller time of the cycle that computed it [s].
         knot_times: (H,) absolute times of the knots [s]; knot i at sent_at + (i + 1)·T0.
-        poses: H desired nominal tcp poses ʷT_d.
+        poses: H desired nominal tcp poses ʷT_d (a sequence; it may compute its knots only
+            when the robot asks for them).
         wrench_world: desired wrench fd at the tcp, world-aligned [N, N m], for §2.1.
     """
 
     sent_at: float
     knot_times: np.ndarray
-    poses: tuple[pin.SE3, ...]
+    poses: Sequence[pin.SE3]
     wrench_world: np.ndarray
+
+
+class LazyKnots(Sequence[pin.SE3]):
+    """Knots defined by a function of their index, computed (once) when first read: the robot
+    uses two of a segment's knots per cycle, unless packets are lost."""
+
+    def __init__(self, count: int, knot: Callable[[int], pin.SE3]) -> None:
+        self._knot = knot
+        self._cache: list[pin.SE3 | None] = [None] * count
+
+    def __len__(self) -> int:
+        return len(self._cache)
+
+    @overload
+    def __getitem__(self, index: int) -> pin.SE3: ...
+    @overload
+    def __getitem__(self, index: slice) -> Sequence[pin.SE3]: ...
+    def __getitem__(self, index: int | slice) -> pin.SE3 | Sequence[pin.SE3]:
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(len(self)))]
+        pose = self._cache[index]
+        if pose is None:
+            pose = self._cache[index] = self._knot(index % len(self._cache))
+        return pose
 
 
 def payload_model(arm: pin.Model, flange_id: int, mount: MountGeometry) -> pin.Model:
@@ -79,13 +106,17 @@ class JointServo:
             return np.zeros(self.model.nv)
         return np.asarray(pin.rnea(self.model, self.data, command[0], command[1], command[2]))
 
+    def command_torque(self, plan: np.ndarray, feedforward: np.ndarray) -> np.ndarray:
+        """The command's share of the servo torque, kp q_cmd + kd q̇_cmd + τ_ff, per step of a
+        plan with rows (q, q̇, q̈) (planned once per interface period)."""
+        return np.asarray(self.kp * plan[:, 0] + self.kd * plan[:, 1] + feedforward)
+
     def torque(
-        self, command: np.ndarray, feedforward: np.ndarray, q: np.ndarray, v: np.ndarray
+        self, command_torque: np.ndarray, q_cmd: np.ndarray, q: np.ndarray, v: np.ndarray
     ) -> np.ndarray:
-        """Servo torque for the command rows (q, q̇, q̈) and its feed-forward torque [N m]."""
-        error = command[0] - q
-        self.integral += self.step * error
-        return self.kp * error + self.kd * (command[1] - v) + self.ki * self.integral + feedforward
+        """Servo torque [N m]: kp (q_cmd − q) + kd (q̇_cmd − q̇) + ki ∫(q_cmd − q) + τ_ff."""
+        self.integral += self.step * (q_cmd - q)
+        return command_torque - self.kp * q - self.kd * v + self.ki * self.integral
 
 
 class InnerLoop:
@@ -125,6 +156,7 @@ class InnerLoop:
         self.plan = self._basis @ self.coeffs
         self._ramp = (np.arange(self.steps_per_tick) / self.steps_per_tick)[:, None]
         self.feedforward = np.zeros((self.steps_per_tick, len(q0)))
+        self.command_torque = np.zeros((self.steps_per_tick, len(q0)))
 
     def send(self, segment: Segment) -> None:
         """The controller hands over a segment; it arrives after the interface latency."""
@@ -155,9 +187,12 @@ class InnerLoop:
         self.plan = self._basis @ self.coeffs
         # RNEA at both ends of the period, linear in between: the command's acceleration is
         # linear over the period and M(q), g(q) hardly change in 10 ms (error ~1e-6 relative).
+        # (The previous period's end is no substitute for the start: the Hermite pieces are
+        # C¹, the commanded acceleration jumps at a knot.)
         ff_start = self.servo.feedforward_torque(self.plan[0])
         ff_end = self.servo.feedforward_torque(self.plan[-1])
         self.feedforward = ff_start + self._ramp * (ff_end - ff_start) + self.tau_contact
+        self.command_torque = self.servo.command_torque(self.plan[:-1], self.feedforward)
 
     def _target(self, t_knot: float, q_now: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Joint target and velocity at the knot of time t_knot (the robot's own IK)."""
@@ -201,7 +236,7 @@ class InnerLoop:
 
     def torque(self, j: int, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Servo torque in the j-th servo step after the last tick [N m]."""
-        return self.servo.torque(self.plan[j], self.feedforward[j], q, v)
+        return self.servo.torque(self.command_torque[j], self.plan[j, 0], q, v)
 
 
 def _same_pose(a: pin.SE3, b: pin.SE3) -> bool:
