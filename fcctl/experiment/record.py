@@ -42,8 +42,15 @@ class StageRecord:
         phase: uint8, PHASE_* constants.
         contact_detected: bool, point-surface contact detected (§4.1; False before issue 3).
         delta: factor δ of §4.1 in [0, 1].
-        phi0: (n_c, 3) expected rotational displacement at the tcp φ0 [rad].
-        measured_rotation_tcp: (n_c, 3) measured rotational displacement ᵃφ_a' [rad].
+        phi0: (n_c, 3) expected rotational displacement at the tcp φ0 [rad], tcp frame.
+        measured_rotation_tcp: (n_c, 3) measured rotational displacement ᵃφ_a' [rad], tcp frame.
+        condition_torque: §4.1 condition 1 in [0, 1]: no torque at the tcp (against the noise)
+            and ᵃφ_a' near φ0.
+        condition_orientation: §4.1 condition 2 in [0, 1]: the surface orientation estimate is
+            uncertain or far from the tcp orientation.
+        object_rotation: (n_c, 3) Kalman estimate of the object (surface) orientation relative
+            to the reference pose, reference frame [rad].
+        object_rotation_std: its standard deviation (root of the largest variance) [rad].
         tf: (n_c, 4, 7) transforms of TF_CHAIN, each parent→child as pose of child in parent.
 
     Attributes (plant rate, n_p rows):
@@ -71,6 +78,10 @@ class StageRecord:
     delta: np.ndarray = field(default_factory=lambda: np.zeros(0))
     phi0: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     measured_rotation_tcp: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    condition_torque: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    condition_orientation: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    object_rotation: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    object_rotation_std: np.ndarray = field(default_factory=lambda: np.zeros(0))
     tf: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 7)))
     plant_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
     tcp_pose: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
@@ -100,6 +111,10 @@ class StageRecord:
             delta=np.zeros(n_c),
             phi0=np.zeros((n_c, 3)),
             measured_rotation_tcp=np.zeros((n_c, 3)),
+            condition_torque=np.zeros(n_c),
+            condition_orientation=np.zeros(n_c),
+            object_rotation=np.zeros((n_c, 3)),
+            object_rotation_std=np.zeros(n_c),
             tf=np.zeros((n_c, 4, 7)),
             plant_time=np.zeros(n_p),
             tcp_pose=np.zeros((n_p, 7)),

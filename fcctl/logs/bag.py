@@ -114,6 +114,10 @@ _SHAPES: dict[str, tuple[int | None, ...]] = {
     "delta": (),
     "phi0": (3,),
     "measured_rotation_tcp": (3,),
+    "condition_torque": (),
+    "condition_orientation": (),
+    "object_rotation": (3,),
+    "object_rotation_std": (),
     "tf": (len(TF_CHAIN), 7),
     "plant_time": (),
     "tcp_pose": (7,),
@@ -337,6 +341,10 @@ def _encode(record: StageRecord, plant_decimation: int, store: Typestore) -> lis
                 "delta": controller["delta"],
                 "phi0": controller["phi0"],
                 "measured_rotation_tcp": controller["measured_rotation_tcp"],
+                "condition_torque": controller["condition_torque"],
+                "condition_orientation": controller["condition_orientation"],
+                "object_rotation": controller["object_rotation"],
+                "object_rotation_std": controller["object_rotation_std"],
                 "saturated": controller["saturated"],
                 **_wrench_columns("measured_wrench_tcp", controller["measured_wrench_tcp"]),
                 **_wrench_columns("desired_wrench_tcp", controller["desired_wrench_tcp"]),
@@ -521,6 +529,12 @@ def read_stage(path: Path) -> StageRecord:
     record.delta = np.array([m.delta for m in states], dtype=np.float64)
     record.phi0 = _rows([m.phi0 for m in states], 3)
     record.measured_rotation_tcp = _rows([m.measured_rotation_tcp for m in states], 3)
+    record.condition_torque = np.array([m.condition_torque for m in states], dtype=np.float64)
+    record.condition_orientation = np.array(
+        [m.condition_orientation for m in states], dtype=np.float64
+    )
+    record.object_rotation = _rows([m.object_rotation for m in states], 3)
+    record.object_rotation_std = np.array([m.object_rotation_std for m in states], dtype=np.float64)
     record.measured_wrench_tcp = _rows([_wrench_row(m.measured_wrench_tcp) for m in states], 6)
     record.desired_wrench_tcp = _rows([_wrench_row(m.desired_wrench_tcp) for m in states], 6)
     record.saturated = np.array([m.saturated for m in states], dtype=bool).reshape(-1, 6)

@@ -37,6 +37,7 @@ def random_record(seed: int = 0, n_c: int = 120, n_p: int = 1200) -> StageRecord
         "desired_wrench_tcp",
         "phi0",
         "measured_rotation_tcp",
+        "object_rotation",
         "contact_wrench_tcp",
         "joint_position",
         "joint_velocity",
@@ -48,6 +49,9 @@ def random_record(seed: int = 0, n_c: int = 120, n_p: int = 1200) -> StageRecord
     record.phase[:] = rng.integers(0, 4, n_c)
     record.contact_detected[:] = rng.random(n_c) < 0.5
     record.delta[:] = rng.random(n_c)
+    record.condition_torque[:] = rng.random(n_c)
+    record.condition_orientation[:] = rng.random(n_c)
+    record.object_rotation_std[:] = rng.random(n_c) * 1e-3
     record.deflection[:] = rng.normal(scale=1e-3, size=(n_p, 6))
     return record
 

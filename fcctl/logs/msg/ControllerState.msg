@@ -30,6 +30,20 @@ float64[3] phi0
 # tcp frame.
 float64[3] measured_rotation_tcp
 
+# Condition 1 of section 4.1 in [0, 1]: no torque at the tcp (judged against the measurement
+# noise) and the measured rotational displacement near phi0.
+float64 condition_torque
+
+# Condition 2 of section 4.1 in [0, 1]: the Kalman estimate of the object (surface)
+# orientation is uncertain or far from the tcp orientation. delta = condition_torque *
+# condition_orientation.
+float64 condition_orientation
+
+# Kalman estimate of the object (surface) orientation relative to the reference pose
+# [rad], reference frame, and its standard deviation (root of the largest variance) [rad].
+float64[3] object_rotation
+float64 object_rotation_std
+
 # Wrench exerted by the robot, from the tared sensor reading [N, N m], tcp frame.
 geometry_msgs/Wrench measured_wrench_tcp
 
