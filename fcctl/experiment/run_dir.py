@@ -44,6 +44,30 @@ class RunResult:
     error: SimulationError | RunInterrupted | None = None
 
 
+def object_normal(config: ExperimentConfig) -> np.ndarray:
+    """Surface normal of the object (into it) in the world frame, for the normal-force metrics."""
+    T_w_o = se3_from_config(config.task.goal_pose) * se3_from_config(config.contact.object.offset)
+    return np.asarray(T_w_o.rotation[:, 2])
+
+
+def measure_stage(
+    config: ExperimentConfig, *, should_stop: StopCheck | None = None
+) -> tuple[StageOutcome, dict[str, Any]]:
+    """Run one stage (the config's controller.stage) and compute its metrics; no files."""
+    outcome = run_stage(config, should_stop=should_stop)
+    metrics = stage_metrics(outcome.record, config, object_normal(config))
+    metrics["timing"] = {
+        "wall_s": outcome.wall_seconds,
+        "controller_cycle_median_us": (
+            1e6 * float(np.median(outcome.controller_seconds))
+            if len(outcome.controller_seconds)
+            else None
+        ),
+    }
+    metrics["interface_starved_ticks"] = outcome.starved_ticks
+    return outcome, metrics
+
+
 def stage_config(config: ExperimentConfig, stage: str) -> ExperimentConfig:
     """The experiment with its compensation stage set."""
     controller = config.controller.model_copy(update={"stage": stage})
@@ -115,29 +139,17 @@ def simulate(
         "stages": {},
     }
     result = RunResult(out, summary)
-    normal = se3_from_config(config.task.goal_pose) * se3_from_config(config.contact.object.offset)
-    normal_world = np.asarray(normal.rotation[:, 2])
     try:
         (out / CONFIG).write_text(resolved_yaml(config), encoding="utf-8")
         write_json(out / SUMMARY, summary)
         for stage in stages:
             cfg = stage_config(config, stage)
-            outcome = run_stage(cfg, should_stop=should_stop)
+            outcome, metrics = measure_stage(cfg, should_stop=should_stop)
             record = outcome.record
             name = log_name(stage, record.status)
             if write_logs:
                 write_stage(record, out, name, plant_decimation=cfg.logging.plant_decimation)
-            metrics = stage_metrics(record, cfg, normal_world)
             metrics["log"] = name if write_logs else None
-            metrics["timing"] = {
-                "wall_s": outcome.wall_seconds,
-                "controller_cycle_median_us": (
-                    1e6 * float(np.median(outcome.controller_seconds))
-                    if len(outcome.controller_seconds)
-                    else None
-                ),
-            }
-            metrics["interface_starved_ticks"] = outcome.starved_ticks
             summary["stages"][stage] = metrics
             result.outcomes[stage] = outcome
             if outcome.error is not None:
