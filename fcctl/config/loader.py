@@ -59,6 +59,9 @@ class YamlDocument:
         for n in range(len(keys), 0, -1):
             if tuple(keys[:n]) in self.overrides:
                 return Location(f"--set {self.overrides[tuple(keys[:n])]}"), _dotted(keys)
+        for path, text in self.overrides.items():  # an error about a section an override set
+            if keys and tuple(keys) == path[: len(keys)]:
+                return Location(f"--set {text}"), _dotted(keys)
         node = self.data
         line, col = 0, 0
         source = self.sources.get(id(node), self.source)
@@ -68,14 +71,20 @@ class YamlDocument:
         for key in keys:
             if isinstance(node, CommentedMap) and isinstance(key, str) and key in node:
                 source = self.key_sources.get((id(node), key), self.sources.get(id(node), source))
-                line, col = node.lc.key(key)
+                if key in node.lc.data:  # keys added by an override have no position
+                    line, col = node.lc.key(key)
                 child = node[key]
-                if not isinstance(child, CommentedMap | CommentedSeq) and not at_key:
+                if (
+                    not isinstance(child, CommentedMap | CommentedSeq)
+                    and not at_key
+                    and key in node.lc.data
+                ):
                     line, col = node.lc.value(key)
                 node = child
             elif isinstance(node, CommentedSeq) and isinstance(key, int) and 0 <= key < len(node):
                 source = self.sources.get(id(node), source)
-                line, col = node.lc.item(key)
+                if key in node.lc.data:
+                    line, col = node.lc.item(key)
                 node = node[key]
             elif isinstance(key, str) and not _is_field_name(key):
                 continue  # pydantic's union / function tags, not part of the document

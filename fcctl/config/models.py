@@ -9,6 +9,7 @@ the rotation about **y**. 6-vectors are (x, y, z, α, β, γ) = (translation, ro
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
 import numpy as np
@@ -44,7 +45,7 @@ class PoseConfig(Model):
     @field_validator("rotvec")
     @classmethod
     def _angle_below_pi(cls, value: Vec3) -> Vec3:
-        if float(np.linalg.norm(value)) >= np.pi:
+        if math.hypot(*value) >= math.pi:  # hypot: no overflow for absurd inputs
             raise ValueError("rotation angle |rotvec| must be below π rad")
         return value
 
@@ -136,6 +137,10 @@ class SensorConfig(Model):
     quantization: NonNegativeVec6 = Field((0.0,) * 6, description="resolution [m, rad]; 0 = none")
     latency: NonNegative = Field(
         0.0, description="age of a reading when the controller gets it [s]"
+    )
+    measured_axes: tuple[Literal["x", "y", "z", "alpha", "beta", "gamma"], ...] = Field(
+        ("x", "y", "z", "alpha", "beta", "gamma"),
+        description="deflection components the sensor reads; the others read as zero",
     )
     housing_mass: NonNegative = Field(
         0.0, description="mass of the flange side of the sensor, carried by the flange [kg]"
@@ -233,6 +238,49 @@ class TareConfig(Model):
     )
 
 
+class DetectionConfig(Model):
+    """Detection of point-surface contact (§4.1) and the band widths of (28)-(30)."""
+
+    phi1: Positive = Field(
+        2e-4, description="φ1 [rad]: band around φ0 treated as point-surface contact (28), (30)"
+    )
+    x1: Positive = Field(
+        2e-5, description="x1 [m]: band of the lateral sensor deflection treated as zero (29)"
+    )
+    torque_sigmas: Positive = Field(
+        3.0, description="condition 1: the tcp torque counts as zero below this many noise σ"
+    )
+    torque_floor: Positive = Field(
+        0.2, description="condition 1: and below this torque at least [N m] (noise-free sensors)"
+    )
+    orientation_check: bool = Field(
+        True, description="condition 2 (surface orientation estimate); off: the §4.1 oscillation"
+    )
+    initial_std: Positive = Field(
+        0.05, description="surface orientation unknown at first touch: σ of the estimate [rad]"
+    )
+    process_std: NonNegative = Field(
+        1e-5, description="random walk of the surface orientation [rad/√s] (a yielding car body)"
+    )
+    measurement_std: Positive = Field(
+        1e-4, description="σ of the tcp orientation as a reading of the surface's [rad]"
+    )
+    uncertain_std: tuple[Positive, Positive] = Field(
+        (1e-3, 3e-3), description="estimate σ [rad] from 'certain' (first) to 'uncertain' (second)"
+    )
+    deviation: tuple[Positive, Positive] = Field(
+        (1e-3, 3e-3), description="tcp vs surface orientation [rad]: from 'equal' to 'far apart'"
+    )
+
+    @model_validator(mode="after")
+    def _ordered(self) -> DetectionConfig:
+        for name in ("uncertain_std", "deviation"):
+            low, high = getattr(self, name)
+            if not low < high:
+                raise ValueError(f"{name}: the first value must be below the second")
+        return self
+
+
 class ControllerConfig(Model):
     """The §3 controller and, from the §4 issue on, its compensation stage."""
 
@@ -262,6 +310,7 @@ class ControllerConfig(Model):
     force_ramp_time: NonNegative = Field(0.5, description="ramp of the desired wrench [s]")
     force_feedforward: bool = Field(False, description="§2.1: fd and τcd = Jᵀ fd to the robot")
     stage: Stage = Field("none", description="compensation stage: none, 4.2, 4.3, 4.4")
+    detection: DetectionConfig = DetectionConfig()
     tare: TareConfig = TareConfig()
 
     @field_validator("stage", mode="before")
@@ -374,6 +423,23 @@ def cross_field_problems(config: ExperimentConfig) -> list[tuple[str, str]]:
     start = config.task.approach.start
     if start is not None and start < config.controller.tare.duration:
         problems.append(("task.approach.start", "must not be before the end of the tare"))
+    missing = [
+        a for a in ("x", "y", "z", "alpha", "beta", "gamma") if a not in config.sensor.measured_axes
+    ]
+    stage = config.controller.stage
+    if stage != "none" and missing:
+        needs = {
+            "4.2": "the rotational deflection for (28) and the translational one for φ0",
+            "4.3": "the lateral deflection for (29) and the full deflection for detecting contact",
+            "4.4": "the rotational deflection for (30) and the translational one for φ0",
+        }[stage]
+        problems.append(
+            (
+                "controller.stage",
+                f"stage {stage} needs {needs}, but the sensor does not measure "
+                f"{', '.join(missing)} (sensor.measured_axes)",
+            )
+        )
     for i, move in enumerate(config.task.moves):
         if move.start + move.duration > config.task.duration:
             problems.append((f"task.moves.{i}", "ends after task.duration"))

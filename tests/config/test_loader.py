@@ -128,3 +128,39 @@ def test_resolved_yaml_round_trips() -> None:
     again = validate(parse_yaml(resolved_yaml(config), "resolved"), ExperimentConfig)
     assert again == config
     assert "filter_time_constant: 0.15" in resolved_yaml(config)
+
+
+def test_error_in_a_section_created_by_an_override_is_located_at_the_override() -> None:
+    with pytest.raises(ConfigError) as info:
+        load_experiment(None, ["controller.detection.deviation=[3e-3, 1e-3]"])
+    (problem,) = info.value.problems
+    assert str(problem) == (
+        "--set controller.detection.deviation=[3e-3, 1e-3]: controller.detection: "
+        "deviation: the first value must be below the second"
+    )
+    with pytest.raises(ConfigError) as info:
+        load_experiment(None, ["contact.object.newkey=1"])
+    assert str(info.value.problems[0]).startswith("--set contact.object.newkey=1: ")
+
+
+def test_inherited_value_is_located_in_the_file_it_was_written_in(tmp_path: Path) -> None:
+    base = tmp_path / "base.yaml"
+    base.write_text(
+        (Path(__file__).parents[2] / "configs/paper/point_surface.yaml")
+        .read_text()
+        .replace("../robots/", str(Path(__file__).parents[2] / "configs/robots") + "/")
+        .replace("../sensors/", str(Path(__file__).parents[2] / "configs/sensors") + "/")
+        .replace("  mass: 60.0 ", "  mass: -60.0 ")
+    )
+    derived = tmp_path / "derived.yaml"
+    derived.write_text("extends: base.yaml\nname: derived\nseed: oops\n")
+    with pytest.raises(ConfigError) as info:
+        load_experiment(derived)
+    messages = sorted(str(p) for p in info.value.problems)
+    line = next(i for i, s in enumerate(base.read_text().splitlines(), 1) if "mass: -60.0" in s)
+    assert messages[0].startswith(f"{base}:{line}:9: tool.mass: Input should be greater than 0")
+    assert messages[1].startswith(f"{derived}:3:7: seed: Input should be a valid integer")
+    circular = tmp_path / "loop.yaml"
+    circular.write_text("extends: loop.yaml\n")
+    with pytest.raises(ConfigError, match="circular"):
+        load_experiment(circular)

@@ -123,3 +123,44 @@ def test_the_cli_answers_mutations_with_exit_2_not_a_traceback(override: str) ->
     )
     assert proc.returncode == 2
     assert proc.stderr.startswith("error: --set ") and "Traceback" not in proc.stderr
+
+
+def _field_paths(node: Any, prefix: str = "") -> list[str]:
+    if isinstance(node, dict):
+        out = []
+        for k, v in node.items():
+            out += _field_paths(v, f"{prefix}{k}.")
+        return out + ([prefix[:-1]] if prefix else [])
+    return [prefix[:-1]]
+
+
+RESOLVED_PATHS = _field_paths(load_experiment(None).config.model_dump(mode="json"))
+OVERRIDE_VALUES = st.sampled_from(
+    [
+        "oops",
+        "[1, 2]",
+        "{a: 1}",
+        "null",
+        "true",
+        "-1",
+        "0",
+        "1e300",
+        ".nan",
+        "[3e-3, 1e-3]",
+        "{unknown: 1}",
+        "7",
+    ]
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(path=st.sampled_from(RESOLVED_PATHS), value=OVERRIDE_VALUES, extra=st.booleans())
+def test_a_bad_override_validates_or_fails_located_at_the_override(path, value, extra) -> None:
+    """Overrides reach every field (defaults included) and sections that only they create."""
+    target = f"{path}.surplus" if extra else path
+    try:
+        load_experiment(None, [f"{target}={value}"])
+    except ConfigError as exc:
+        assert exc.problems
+        for problem in exc.problems:
+            assert LOCATED.match(str(problem)), str(problem)
