@@ -51,7 +51,11 @@ contact:
   stiffness: 1.0e7                   # N/m: steel screw tip on the cast hub
   damping: 2000.0                    # N s/m
   friction:
-    coefficient: 0.1                 # painted hub, "small friction" (§4)
+    # "Small friction" (§4): a greased, painted hub. With the per-axis compliance model the
+    # sliding friction μ f_n enters the reading of the normal force through the unmodelled
+    # lever coupling (c_zx = -d_x d_z c_β): in stage 4.2 the force is about 0.5 % high per
+    # 0.01 of μ (+2.7 % at 0.05, +5 % at 0.1), which the friction sweep in configs/sweeps shows.
+    coefficient: 0.05
     stick_stiffness: 2.0e6           # N/m: micro-slip before sliding
     stick_damping: 2000.0
   object:

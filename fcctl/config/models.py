@@ -134,6 +134,11 @@ class SensorConfig(Model):
     )
     noise_std: NonNegativeVec6 = Field((0.0,) * 6, description="white noise σ [m, rad]")
     bias: Vec6 = Field((0.0,) * 6, description="constant offset of the reading [m, rad]")
+    bias_onset: NonNegative = Field(
+        0.0,
+        description="the offset appears at this time [s]; after the tare it is not tared "
+        "away (the zero drifting with temperature, hysteresis of the springs under load)",
+    )
     quantization: NonNegativeVec6 = Field((0.0,) * 6, description="resolution [m, rad]; 0 = none")
     latency: NonNegative = Field(
         0.0, description="age of a reading when the controller gets it [s]"
@@ -252,6 +257,11 @@ class DetectionConfig(Model):
     )
     torque_floor: Positive = Field(
         0.2, description="condition 1: and below this torque at least [N m] (noise-free sensors)"
+    )
+    torque_filter_time_constant: NonNegative = Field(
+        0.1,
+        description="low-pass of the tcp torque judged by the conditions [s]: the tool's "
+        "ringing after an impact is no torque of the contact",
     )
     orientation_check: bool = Field(
         True, description="condition 2 (surface orientation estimate); off: the §4.1 oscillation"

@@ -18,6 +18,11 @@ import numpy as np
 import pinocchio as pin
 
 from fcctl.config.models import ExperimentConfig
+from fcctl.control.compensation import (
+    inhibit_rotation,
+    inhibit_translation,
+    nominal_orientation,
+)
 from fcctl.control.compliance import assumed_compliance
 from fcctl.control.desired_pose import (
     desired_offset,
@@ -26,11 +31,12 @@ from fcctl.control.desired_pose import (
     object_pose,
     tcp_displacement,
 )
+from fcctl.control.detection import Detection, PointSurfaceDetector, torque_noise
 from fcctl.experiment.record import PHASE_APPROACH, PHASE_CONTACT, PHASE_FREE, PHASE_TARE
 from fcctl.experiment.task import Reference
 from fcctl.robot.arm import ArmKinematics, MountGeometry
 from fcctl.robot.inner_loop import LazyKnots, Segment
-from fcctl.spatial import deflection_to_se3, skew, wrench_transform
+from fcctl.spatial import deflection_to_se3, skew, tcp_compliance, wrench_transform
 
 
 @dataclass
@@ -45,9 +51,7 @@ class CycleOutput:
     measured_wrench_tcp: np.ndarray
     desired_wrench_tcp: np.ndarray
     measured_rotation_tcp: np.ndarray
-    delta: float
-    phi0: np.ndarray
-    contact_detected: bool
+    detection: Detection | None
     segment: Segment
 
 
@@ -87,6 +91,26 @@ class ForceController:
         self.gain = 1.0 if tau == 0.0 else float(1.0 - np.exp(-self.period / tau))
         self.keep = 1.0 - self.gain  # share of the remaining distance left after one cycle
         self.stage = ctrl.stage
+        # §4.1 detection with the sensor model seen at the tcp, and the §4 band widths.
+        self.detection_config = ctrl.detection
+        self.C_tcp = tcp_compliance(self.C_s, mount.T_s_a)
+        sensor = config.sensor
+        self.torque_noise = torque_noise(
+            self.K_s, np.array(sensor.noise_std), np.array(sensor.quantization), mount.T_s_a
+        )
+        self.detector: PointSurfaceDetector | None = None  # created at contact
+        # Inputs of (28)-(30), low-passed like the torque of the detection (see band_inputs);
+        # (30) in particular turns the tool back by the static part of ᵃφ_a': fed back raw,
+        # the tool's own ringing is amplified (a 50 Hz oscillation of ±80 N).
+        tau_band = ctrl.detection.torque_filter_time_constant
+        self.rotation_gain = (
+            1.0 if tau_band == 0.0 else float(1.0 - np.exp(-self.period / tau_band))
+        )
+        self.band_state: np.ndarray | None = None
+        force = self.wrench_goal[:3]
+        norm = float(np.linalg.norm(force))
+        self.pressing_tcp = force / norm if norm > 0.0 else np.array([0.0, 0.0, 1.0])
+        self.pressing_sensor = self.T_s_a.rotation @ self.pressing_tcp
         # Tare: mean reading in free space and the sensor orientation it was taken at.
         self.tare_end = ctrl.tare.duration
         self.gravity_model = ctrl.tare.gravity_model
@@ -138,6 +162,63 @@ class ForceController:
         keep = self.keep
         return LazyKnots(self.horizon, lambda i: T_w_d * pin.exp6(twist * (1.0 - keep ** (i + 1))))
 
+    def detect(
+        self, wrench_tcp: np.ndarray, T_a_ap: pin.SE3, T_w_a: pin.SE3, T_w_r: pin.SE3
+    ) -> Detection:
+        """§4.1 on this cycle's measurement (the detector starts at the first contact)."""
+        if self.detector is None:
+            self.detector = PointSurfaceDetector(
+                self.detection_config, self.C_tcp, self.torque_noise, self.period
+            )
+        real_ref = pin.log3(T_w_r.rotation.T @ T_w_a.rotation @ T_a_ap.rotation)
+        return self.detector.update(
+            wrench_tcp, T_a_ap.translation, pin.log3(T_a_ap.rotation), real_ref
+        )
+
+    def band_inputs(
+        self, detection: Detection, deflection: np.ndarray, rotation_tcp: np.ndarray
+    ) -> tuple[float, float, np.ndarray]:
+        """Low-passed inputs of (28)-(30): |ᵃφ_a' − φ0|, the lateral sensor deflection
+        √(sx² + sy²) and ᵃφ_a'. The revisions act on the commanded pose every cycle, so the
+        noise of these readings would go straight into the command (10 µrad against φ1 =
+        0.2 mrad, 1.4 µm against x1 = 20 µm) and shake the tool on the stiff contact near its
+        47 Hz mode; filtered like the torque of the detection, they carry what persists."""
+        p_s = deflection[:3]
+        lateral = p_s - float(p_s @ self.pressing_sensor) * self.pressing_sensor
+        raw = np.concatenate(
+            ([detection.rotation_error, float(np.linalg.norm(lateral))], rotation_tcp)
+        )
+        if self.band_state is None:
+            self.band_state = raw
+        else:
+            self.band_state += self.rotation_gain * (raw - self.band_state)
+        state = self.band_state
+        return float(state[0]), float(state[1]), state[2:]
+
+    def compensate(
+        self,
+        T_w_d: pin.SE3,
+        T_w_r: pin.SE3,
+        T_w_a: pin.SE3,
+        delta: float,
+        bands: tuple[float, float, np.ndarray],
+    ) -> pin.SE3:
+        """The configured stage's revision of the desired pose: (28), (29), (30)."""
+        if self.stage == "none":
+            return T_w_d
+        cfg = self.detection_config
+        error, lateral, rotation_tcp = bands
+        if self.stage == "4.4":
+            rotation_ref = T_w_r.rotation.T @ T_w_a.rotation @ rotation_tcp  # ᵃφ_a', ref. axes
+            T_w_d = nominal_orientation(T_w_d, T_w_r, delta, error, cfg.phi1, rotation_ref)  # (30)
+        else:
+            T_w_d = inhibit_rotation(T_w_d, T_w_r, delta, error, cfg.phi1)  # (28)
+        if self.stage in ("4.3", "4.4"):
+            T_w_d = inhibit_translation(
+                T_w_d, T_w_r, delta, lateral, cfg.x1, self.pressing_tcp
+            )  # (29)
+        return T_w_d
+
     # -- the cycle -------------------------------------------------------------------------
     def cycle(self, t: float, reading: np.ndarray, q_measured: np.ndarray) -> CycleOutput:
         """One interface cycle at time t [s] with the sampled deflection and joint positions."""
@@ -158,7 +239,9 @@ class ForceController:
         wrench_sensor = -(self.K_s @ deflection)  # exerted by the robot, at the sensor
         wrench_tcp = self.X_a_s_wrench @ wrench_sensor
         T_s_sp = deflection_to_se3(deflection)
-        rotation_tcp = pin.log3(tcp_displacement(T_s_sp, self.T_s_a).rotation)  # ᵃφ_a'
+        T_a_ap = tcp_displacement(T_s_sp, self.T_s_a)  # (11): ᵃT_a'
+        rotation_tcp = pin.log3(T_a_ap.rotation)  # ᵃφ_a'
+        detection = None
 
         if self.phase == PHASE_APPROACH and float(np.linalg.norm(wrench_tcp[:3])) > self.threshold:
             self.phase = PHASE_CONTACT
@@ -174,9 +257,20 @@ class ForceController:
                 raw = desired_pose_point_surface(T_w_o, T_w_r, T_o_d.translation)  # (8)-(9)
             else:
                 raw = desired_pose_all_sensed(T_w_o, T_o_d)  # (7)
+            detection = self.detect(wrench_tcp, T_a_ap, T_w_a, T_w_r)
+            bands = self.band_inputs(detection, deflection, rotation_tcp)
+
+            def compensated(T: pin.SE3) -> pin.SE3:
+                return self.compensate(T, T_w_r, T_w_a, detection.delta, bands)
+
+            # (28)-(30) revise the commanded desired pose, i.e. the smoothed one: they contract
+            # its deviation from the reference each cycle. Applied to the raw pose instead,
+            # (29) would multiply a raw deviation of a fraction of a millimetre by s/x1 with
+            # x1 = 20 µm, a gain that makes the loop oscillate at the Nyquist frequency.
             previous = self.T_w_d if self.T_w_d is not None else T_w_r
-            T_w_d = previous * pin.exp6(self.gain * pin.log6(previous.inverse() * raw).vector)
-            knots = self.predicted_segment(T_w_d, raw)
+            smoothed = previous * pin.exp6(self.gain * pin.log6(previous.inverse() * raw).vector)
+            T_w_d = compensated(smoothed)
+            knots = self.predicted_segment(T_w_d, compensated(raw))
         else:
             w_d = np.zeros(6)
             T_w_d = T_w_r
@@ -200,8 +294,6 @@ class ForceController:
             measured_wrench_tcp=wrench_tcp,
             desired_wrench_tcp=w_d,
             measured_rotation_tcp=np.asarray(rotation_tcp),
-            delta=0.0,
-            phi0=np.zeros(3),
-            contact_detected=False,
+            detection=detection,
             segment=segment,
         )

@@ -89,10 +89,20 @@ def stage_metrics(
     desired_dev = pose_deviation(record.reference_pose, record.desired_pose)
     result["desired_x_mm_end"] = 1e3 * float(desired_dev[-1, 0])
     result["desired_beta_mrad_end"] = 1e3 * float(desired_dev[-1, 4])
-    if len(t_p):  # real tcp (ground truth) at the end against the last reference pose
-        real_dev = pose_deviation(record.reference_pose[-1:], record.tcp_pose[-1:])
-        result["real_x_mm_end"] = 1e3 * float(real_dev[0, 0])
-        result["real_beta_error_mrad_end"] = 1e3 * float(real_dev[0, 4])
+    if len(t_p):
+        # Real tcp (ground truth) against the reference, at the end and in free space during
+        # the tare: the tool sags on its springs under its own weight, and the programmed pose
+        # is that of the hanging tool, so the error of the real orientation is the change.
+        ratio = round(config.interface.period / config.plant.step)
+        tare = min(max(0, round(0.5 * ctrl.tare.duration / config.interface.period)), len(t_c) - 1)
+        real = pose_deviation(
+            record.reference_pose[[tare, -1]],
+            record.tcp_pose[[min(tare * ratio, len(t_p) - 1), -1]],
+        )
+        result["real_x_mm_end"] = 1e3 * float(real[1, 0])
+        result["real_beta_mrad_end"] = 1e3 * float(real[1, 4])
+        result["real_beta_free_space_mrad"] = 1e3 * float(real[0, 4])
+        result["real_beta_error_mrad_end"] = 1e3 * float(real[1, 4] - real[0, 4])
     result["measured_rotation_beta_mrad_end"] = 1e3 * float(record.measured_rotation_tcp[-1, 1])
     if contact_time is None:
         return result
@@ -115,6 +125,12 @@ def stage_metrics(
         final = t_p >= t_p[-1] - FINAL_WINDOW + 0.5 * config.plant.step
         hold = t_p >= hold_start
         f_final = force[final]
+        # The force over each interface period T0: what a 10 ms interface can act on. The
+        # average removes exactly the ripple at the interface rate that a piecewise commanded
+        # trajectory leaves while the desired pose moves (drift stages).
+        ratio = round(config.interface.period / config.plant.step)
+        usable = len(f_final) - len(f_final) % ratio
+        per_period = f_final[:usable].reshape(-1, ratio).mean(axis=1)
         result.update(
             {
                 "desired_normal_force_N": desired_normal,
@@ -125,6 +141,11 @@ def stage_metrics(
                 "normal_force_final_error": float(f_final.mean() / desired_normal - 1.0),
                 "normal_force_final_max_deviation": float(
                     np.abs(f_final / desired_normal - 1.0).max()
+                ),
+                "normal_force_final_max_deviation_per_period": (
+                    float(np.abs(per_period / desired_normal - 1.0).max())
+                    if len(per_period)
+                    else None
                 ),
                 "force_error_rms_N": (
                     float(np.sqrt(np.mean((force[hold] - desired_normal) ** 2)))

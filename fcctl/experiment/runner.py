@@ -148,7 +148,7 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
                         raise RunInterrupted(signal_name, t)
                 k = max(i - latency_steps, 0)
                 true_deflection = rec.deflection[k] if k < i else plant.deflection
-                reading, saturated = readout.read(true_deflection)
+                reading, saturated = readout.read(true_deflection, t)
                 q_measured = plant.q[:n].copy()
                 c0 = wallclock.perf_counter()
                 out = controller.cycle(t, reading, q_measured)
@@ -167,9 +167,15 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
                 rec.desired_wrench_tcp[i_cycle] = out.desired_wrench_tcp
                 rec.measured_rotation_tcp[i_cycle] = out.measured_rotation_tcp
                 rec.phase[i_cycle] = out.phase
-                rec.delta[i_cycle] = out.delta
-                rec.phi0[i_cycle] = out.phi0
-                rec.contact_detected[i_cycle] = out.contact_detected
+                detection = out.detection
+                if detection is not None:
+                    rec.delta[i_cycle] = detection.delta
+                    rec.phi0[i_cycle] = detection.phi0
+                    rec.contact_detected[i_cycle] = detection.delta > 0.5
+                    rec.condition_torque[i_cycle] = detection.condition_torque
+                    rec.condition_orientation[i_cycle] = detection.condition_orientation
+                    rec.object_rotation[i_cycle] = detection.object_rotation
+                    rec.object_rotation_std[i_cycle] = detection.object_rotation_std
                 T_w_f = plant.frame_pose(flange_frame)
                 tf = rec.tf[i_cycle]
                 tf[0] = pose7(T_w_b)

@@ -8,7 +8,7 @@ from fcctl.config.models import SensorConfig
 
 
 class SensorReadout:
-    """Bias, white noise, range limit and quantisation of the deflection reading.
+    """Bias, white noise, range limit, quantisation and unmeasured axes of the reading.
 
     A reading beyond the measurable range saturates at the range, as the hardware does, and is
     flagged per axis; the run counts and logs every saturated reading (never silent).
@@ -23,13 +23,20 @@ class SensorReadout:
         self.bias = np.array(config.bias, dtype=float)
         self.quantum = np.array(config.quantization, dtype=float)
         self.quantized = self.quantum > 0.0
+        self.bias_onset = config.bias_onset
+        axes = ("x", "y", "z", "alpha", "beta", "gamma")
+        self.measured = np.array([a in config.measured_axes for a in axes])
 
-    def read(self, deflection: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Reading and per-axis saturation flags for a true deflection (p [m], φ [rad])."""
-        raw = deflection + self.bias + self.noise[self.count]
+    def read(self, deflection: np.ndarray, time: float) -> tuple[np.ndarray, np.ndarray]:
+        """Reading and per-axis saturation flags for a true deflection (p [m], φ [rad]) at
+        `time` [s]."""
+        raw = deflection + self.noise[self.count]
+        if time >= self.bias_onset:
+            raw = raw + self.bias
         self.count += 1
         saturated = np.abs(raw) > self.range
         reading = np.clip(raw, -self.range, self.range)
         q = self.quantized
         reading[q] = np.round(reading[q] / self.quantum[q]) * self.quantum[q]
+        reading[~self.measured] = 0.0
         return reading, saturated

@@ -48,7 +48,7 @@ def test_full_contact_settles_on_the_force_and_follows_the_tilted_object(full_co
     assert second.std() < 0.015 * m["desired_normal_force_N"]
     assert second.std() < 1.5 * first.std()
     tilt = 0.010
-    real_beta = m["real_beta_error_mrad_end"] * 1e-3  # real tcp against the reference
+    real_beta = m["real_beta_mrad_end"] * 1e-3  # real tcp against the reference pose
     assert abs(real_beta - tilt) < 0.5e-3
 
 

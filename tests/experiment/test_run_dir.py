@@ -123,7 +123,7 @@ def test_an_existing_run_directory_is_not_overwritten(tmp_path: Path) -> None:
 
 def test_a_diverging_run_stops_with_exit_1_and_is_marked_failed(tmp_path: Path) -> None:
     """Without the drives' reflected inertia the wrist servo exceeds the explicit damping
-    limit of the integrator at contact: the run diverges and must say when and what."""
+    limit of the integrator: the run diverges and must say when and what."""
     out = tmp_path / "run"
     proc = _fcctl("simulate", "--out", str(out), "--set", "robot.armature=null", cwd=tmp_path)
     _, err = proc.communicate(timeout=120)

@@ -1,0 +1,168 @@
+"""Detection of point-surface contact, paper §4.1, for a general ˢT_a and 6×6 compliance.
+
+In point-surface contact the tcp carries a force but no torque. The sensor then sees the
+wrench (17)-(18), ms = d × f, and deflects by (19)-(20); at the tcp this is a translation and
+a rotation, (23)-(24). The rotation is fully determined by the translation: the expected
+rotational displacement φ0 = C_φp C_pp⁻¹ ᵃp_a', with C = ᵃX_s C_s ᵃX_sᵀ the compliance seen at
+the tcp. For ˢR_a = I, d_y = 0 and a diagonal C_s this is the paper's (25)-(27) — except that
+the printed (25) and (27) have their left-hand sides exchanged: the model gives
+α0 = −c_α d_z y / (c_y + c_γ d_x² + c_α d_z²) and γ0 = c_γ d_x y / (…), i.e. (25) is the
+expression for γ and (27) the one for α (a force along y with the lever (d_x, 0, d_z) puts the
+moment (−d_z f_y, 0, d_x f_y) on the sensor). (26) for β follows from the model as printed.
+
+Condition 1: no torque at the tcp, judged against the measurement noise, with the measured
+rotation ᵃφ_a' near φ0 (within φ1). Condition 2: a Kalman filter estimates the object (surface)
+orientation; the tcp orientation is a reading of it only when a torque says the faces are in
+full contact. Point-surface contact is assumed when the estimate is uncertain (first touch is
+usually at a single point) or far from the tcp orientation; that distinguishes the small
+torque of the goal pose (6-DOF contact), which without it would make the controller swing
+between controlling the orientation and dropping it. δ = condition 1 × condition 2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from fcctl.config.models import DetectionConfig
+
+
+def expected_rotation(tcp_compliance: np.ndarray, translation_tcp: np.ndarray) -> np.ndarray:
+    """φ0: rotational displacement at the tcp that a pure tcp force causes, given the
+    translational displacement it causes (§4.1, model (17)-(24)).
+
+    Args:
+        tcp_compliance: 6×6 compliance at the tcp, tcp frame (f, m) → (p, φ), SI.
+        translation_tcp: measured translational displacement ᵃp_a' [m], tcp frame.
+
+    Returns:
+        φ0 [rad], tcp frame.
+    """
+    C_pp, C_phi_p = tcp_compliance[:3, :3], tcp_compliance[3:, :3]
+    return np.asarray(C_phi_p @ np.linalg.solve(C_pp, translation_tcp))
+
+
+def ramp(value: float, low: float, high: float) -> float:
+    """0 below `low`, 1 above `high`, linear in between."""
+    return float(min(1.0, max(0.0, (value - low) / (high - low))))
+
+
+@dataclass(frozen=True)
+class Detection:
+    """Outcome of one detection cycle."""
+
+    delta: float  # δ ∈ [0, 1]; 1: point-surface contact
+    condition_torque: float  # condition 1 ∈ [0, 1]
+    condition_orientation: float  # condition 2 ∈ [0, 1]
+    phi0: np.ndarray  # expected rotation φ0 [rad], tcp frame
+    rotation_error: float  # |ᵃφ_a' − φ0| [rad]
+    object_rotation: np.ndarray  # surface orientation estimate, reference frame [rad]
+    object_rotation_std: float  # its σ (largest) [rad]
+
+
+class PointSurfaceDetector:
+    """§4.1 detection with explicit state (the Kalman filter of the surface orientation).
+
+    Args:
+        config: detection parameters.
+        tcp_compliance: 6×6 compliance of the sensor seen at the tcp (the sensor model, not
+            the controller's assumed compliance for the desired offset).
+        torque_noise: standard deviation of the measured tcp torque per axis [N m], from the
+            sensor noise and resolution.
+        period: controller period T0 [s].
+    """
+
+    def __init__(
+        self,
+        config: DetectionConfig,
+        tcp_compliance: np.ndarray,
+        torque_noise: np.ndarray,
+        period: float,
+    ) -> None:
+        from filterpy.kalman import KalmanFilter  # imports scipy.stats: only when needed
+
+        self.config = config
+        self.C = np.asarray(tcp_compliance)
+        self.torque_threshold = np.maximum(config.torque_sigmas * torque_noise, config.torque_floor)
+        kf = KalmanFilter(dim_x=3, dim_z=3)
+        kf.x = np.zeros(3)
+        kf.F = np.eye(3)
+        kf.H = np.eye(3)
+        kf.P = np.eye(3) * config.initial_std**2
+        kf.Q = np.eye(3) * config.process_std**2 * period
+        self.kf = kf
+        self.measurement_variance = config.measurement_std**2
+        tau = config.torque_filter_time_constant
+        self.torque_gain = 1.0 if tau == 0.0 else float(1.0 - np.exp(-period / tau))
+        self.torque = np.zeros(3)  # low-passed tcp torque [N m]
+        self.last_torque: np.ndarray | None = None  # raw tcp torque of the previous cycle
+
+    def update(
+        self,
+        wrench_tcp: np.ndarray,
+        translation_tcp: np.ndarray,
+        rotation_tcp: np.ndarray,
+        tcp_rotation_ref: np.ndarray,
+    ) -> Detection:
+        """One cycle.
+
+        Args:
+            wrench_tcp: measured wrench exerted by the robot at the tcp (tared), tcp frame.
+            translation_tcp: measured ᵃp_a' [m]; rotation_tcp: measured ᵃφ_a' [rad].
+            tcp_rotation_ref: orientation of the real tcp a' relative to the reference pose,
+                rotation vector in the reference frame [rad] (a reading of the surface
+                orientation when the faces are in full contact).
+        """
+        cfg = self.config
+        phi0 = expected_rotation(self.C, translation_tcp)
+        error = float(np.linalg.norm(rotation_tcp - phi0))
+        # Condition 1: torque ≈ 0 against the noise, and ᵃφ_a' within φ1 of φ0. The torque is
+        # low-passed: what persists is the contact's, the ringing of the tool is not.
+        self.torque += self.torque_gain * (wrench_tcp[3:] - self.torque)
+        torque_ratio = float(np.max(np.abs(self.torque) / self.torque_threshold))
+        no_torque = 1.0 - ramp(torque_ratio, 1.0, 2.0)
+        condition_torque = no_torque if error < cfg.phi1 else 0.0
+        # Condition 2: the tcp orientation reads the surface only when a clear torque (beyond
+        # the band of condition 1) says the faces are pressed together; the weight of the
+        # reading grows with that torque.
+        # Only a quasi-static tool makes the model (17)-(24) hold: a torque that changes by
+        # more than the noise band within a cycle is the tool ringing (an impact), no reading.
+        previous = wrench_tcp[3:] if self.last_torque is None else self.last_torque
+        change = float(np.max(np.abs(wrench_tcp[3:] - previous) / self.torque_threshold))
+        self.last_torque = wrench_tcp[3:].copy()
+        quasi_static = 1.0 - ramp(change, 0.5, 1.0)
+        kf = self.kf
+        kf.predict()
+        full_contact = ramp(torque_ratio, 2.0, 4.0) * quasi_static
+        if full_contact > 0.0:
+            kf.update(tcp_rotation_ref, R=np.eye(3) * self.measurement_variance / full_contact)
+        std = float(np.sqrt(np.max(np.linalg.eigvalsh(kf.P))))
+        deviation = float(np.max(np.abs(np.asarray(kf.x).ravel() - tcp_rotation_ref)))
+        if cfg.orientation_check:
+            condition_orientation = max(
+                ramp(std, *cfg.uncertain_std), ramp(deviation, *cfg.deviation)
+            )
+        else:
+            condition_orientation = 1.0
+        return Detection(
+            delta=condition_torque * condition_orientation,
+            condition_torque=condition_torque,
+            condition_orientation=condition_orientation,
+            phi0=phi0,
+            rotation_error=error,
+            object_rotation=np.asarray(kf.x, dtype=float).ravel().copy(),
+            object_rotation_std=std,
+        )
+
+
+def torque_noise(
+    sensor_stiffness: np.ndarray, noise_std: np.ndarray, quantization: np.ndarray, T_s_a: pin.SE3
+) -> np.ndarray:
+    """Standard deviation of the measured tcp torque [N m] per axis, from the deflection
+    noise and the resolution (uniform, q/√12) mapped through K and the wrench transform."""
+    sigma = np.sqrt(np.asarray(noise_std) ** 2 + np.asarray(quantization) ** 2 / 12.0)
+    X = np.asarray(T_s_a.inverse().dualAction) @ sensor_stiffness
+    covariance = X @ np.diag(sigma**2) @ X.T
+    return np.sqrt(np.diag(covariance)[3:])
