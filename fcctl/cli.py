@@ -9,12 +9,17 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Callable
+from enum import StrEnum
+from functools import partial
 from pathlib import Path
-from typing import Annotated, NoReturn, TypeVar
+from typing import TYPE_CHECKING, Annotated, NoReturn, TypeVar
 
 import typer
 
 from fcctl.errors import ConfigError, FcctlError, RunInterrupted, SimulationError
+
+if TYPE_CHECKING:
+    from fcctl.config import LoadedExperiment
 
 app = typer.Typer(
     name="fcctl",
@@ -25,6 +30,16 @@ app = typer.Typer(
 )
 
 T = TypeVar("T")
+
+
+class StageChoice(StrEnum):
+    """Values of `fcctl simulate --stage`."""
+
+    none = "none"
+    s42 = "4.2"
+    s43 = "4.3"
+    s44 = "4.4"
+    all = "all"
 
 
 @app.callback()
@@ -74,6 +89,28 @@ def validate(
     typer.echo(resolved_yaml(loaded.config), nl=False)
 
 
+def _load_stage(
+    config: Path | None, overrides: list[str], stage: str, label: str
+) -> LoadedExperiment:
+    """The experiment with `controller.stage = stage`; problems of the stage are located at
+    the command-line option that set it (`label`), not at an internal override."""
+    from fcctl.config import load_experiment
+    from fcctl.errors import Location, Problem
+
+    override = f"controller.stage={stage}"
+    try:
+        return load_experiment(config, [*overrides, override])
+    except ConfigError as exc:
+        raise ConfigError(
+            [
+                Problem(Location(label), p.path, p.message)
+                if p.location.source == f"--set {override}"
+                else p
+                for p in exc.problems
+            ]
+        ) from None
+
+
 def _default_out(name: str) -> Path:
     import time
 
@@ -94,10 +131,10 @@ def simulate(
     ] = None,
     set_: SetOption = None,
     stage: Annotated[
-        str | None,
+        StageChoice | None,
         typer.Option(
-            help="Compensation stage: none, 4.2, 4.3, 4.4, or all (one run, four "
-            "stages); default: the config's controller.stage."
+            help="Compensation stage (paper §4.2-§4.4), or all: the four stages in one run "
+            "directory; default: the config's controller.stage."
         ),
     ] = None,
     overwrite: Annotated[
@@ -111,10 +148,15 @@ def simulate(
     from fcctl.experiment.run_dir import simulate as run
 
     overrides = list(set_ or [])
-    if stage is not None and stage != "all":
-        overrides.append(f"controller.stage={stage}")
-    loaded = guarded(lambda: load_experiment(config, overrides))
-    stages = list(STAGES) if stage == "all" else [loaded.config.controller.stage]
+    if stage is None:
+        loaded = guarded(lambda: load_experiment(config, overrides))
+    elif stage is StageChoice.all:  # every stage must be possible with this sensor
+        for name in STAGES:
+            loaded = guarded(partial(_load_stage, config, overrides, name, f"--stage all ({name})"))
+        loaded = guarded(lambda: load_experiment(config, overrides))
+    else:
+        loaded = guarded(partial(_load_stage, config, overrides, stage.value, f"--stage {stage}"))
+    stages = list(STAGES) if stage is StageChoice.all else [loaded.config.controller.stage]
     target = out if out is not None else _default_out(loaded.config.name)
     with stop_on_signals() as flag:
         result = guarded(lambda: run(loaded, target, stages, should_stop=flag, overwrite=overwrite))
