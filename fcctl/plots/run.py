@@ -1,0 +1,217 @@
+"""A run directory read back for plotting: the curves of every stage, from the logs alone.
+
+Nothing here comes from the memory of a run: the experiment name and desired wrench are read
+from ``config.yaml``, the stages from ``summary.json``, every curve from the stage's rosbag2
+log (``DIR/<stage>/``, or ``DIR/<stage>.failed/`` / ``.interrupted/``) through
+`fcctl.logs.read_topic`. Layout and topics: DESIGN.md §5.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from ruamel.yaml import YAML, YAMLError
+
+from fcctl.config.models import STAGES
+from fcctl.errors import ConfigError
+from fcctl.experiment.record import COMPLETE, FAILED, INTERRUPTED
+from fcctl.experiment.run_dir import CONFIG, SUMMARY
+from fcctl.logs import LogError, read_topic
+
+#: Statuses a stage log can be marked with in its directory name (`run_dir.log_name`).
+MARKED_STATUSES = (FAILED, INTERRUPTED)
+
+
+@dataclass(frozen=True)
+class StageLog:
+    """The plotted signals of one stage, read from its log.
+
+    Attributes:
+        stage: compensation stage (none, 4.2, 4.3, 4.4).
+        status: complete, failed or interrupted (from the log's directory name).
+        path: the stage's rosbag2 directory.
+        controller_time: log times of the controller-rate topics [s].
+        desired_deviation: (n_c, 6) desired pose relative to the reference pose, reference
+            frame: x, y, z [m], α, β, γ [rad] (`fcctl.experiment.metrics.pose_deviation`).
+        delta: factor δ of §4.1 [-] (/fcctl/controller/state).
+        desired_force: desired force the robot exerts along tcp z [N] (the state's
+            desired_wrench_tcp, after the ramp).
+        plant_time: log times of /fcctl/contact/wrench [s].
+        contact_force: force the robot exerts along tcp z, −f_z of the contact wrench on the
+            tool [N] (tcp frame).
+        simulated_time: duration the stage simulated [s] (summary.json), or None if the
+            summary does not say.
+    """
+
+    stage: str
+    status: str
+    path: Path
+    controller_time: np.ndarray
+    desired_deviation: np.ndarray
+    delta: np.ndarray
+    desired_force: np.ndarray
+    plant_time: np.ndarray
+    contact_force: np.ndarray
+    simulated_time: float | None = None
+
+
+@dataclass(frozen=True)
+class RunLogs:
+    """A run directory for plotting.
+
+    Attributes:
+        directory: the run directory.
+        name: experiment name (config.yaml ``name``).
+        desired_wrench: configured ftd, mtd, tcp frame [N, N m] (config.yaml
+            ``controller.desired_wrench``).
+        stages: one entry per stage with a log, in the order none, 4.2, 4.3, 4.4.
+    """
+
+    directory: Path
+    name: str
+    desired_wrench: tuple[float, ...]
+    stages: tuple[StageLog, ...]
+
+
+def read_run(run_dir: Path) -> RunLogs:
+    """Read the stages of a run directory written by `fcctl simulate`.
+
+    Args:
+        run_dir: directory with config.yaml, summary.json and one log per stage.
+
+    Returns:
+        The run's name, desired wrench and the signals of each stage listed in summary.json.
+
+    Raises:
+        ConfigError: not a run directory, a stage without a log, or an unreadable log; the
+            message names the offending path.
+    """
+    run_dir = Path(run_dir)
+    if not run_dir.exists():
+        raise ConfigError.single(str(run_dir), "no such run directory")
+    if not run_dir.is_dir():
+        raise ConfigError.single(str(run_dir), "is not a directory")
+    summary = _read_summary(run_dir)
+    name, desired_wrench = _read_config(run_dir)
+    listed = summary.get("stages")
+    if not isinstance(listed, dict) or not listed:
+        raise ConfigError.single(
+            str(run_dir / SUMMARY), "lists no stages: there are no stage logs to plot"
+        )
+    order = {stage: k for k, stage in enumerate(STAGES)}
+    stages = sorted(listed, key=lambda s: (order.get(s, len(order)), s))
+    logs = tuple(_read_stage_log(run_dir, stage, listed[stage]) for stage in stages)
+    return RunLogs(run_dir, name, desired_wrench, logs)
+
+
+def _read_summary(run_dir: Path) -> dict[str, Any]:
+    path = run_dir / SUMMARY
+    if not path.is_file():
+        raise ConfigError.single(
+            str(run_dir), f"not a run directory: no {SUMMARY} (write one with fcctl simulate)"
+        )
+    try:
+        summary = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ConfigError.single(str(path), f"cannot read the run summary: {exc}") from None
+    if not isinstance(summary, dict):
+        raise ConfigError.single(str(path), "is not a run summary (expected a JSON object)")
+    return summary
+
+
+def _read_config(run_dir: Path) -> tuple[str, tuple[float, ...]]:
+    """Experiment name and desired wrench from the resolved config of the run."""
+    path = run_dir / CONFIG
+    try:
+        config = YAML(typ="safe").load(path.read_text(encoding="utf-8"))
+        name = config["name"]
+        wrench = tuple(float(v) for v in config["controller"]["desired_wrench"])
+    except OSError as exc:
+        raise ConfigError.single(str(path), f"cannot read the run's config: {exc}") from None
+    except (YAMLError, UnicodeDecodeError, KeyError, TypeError, ValueError) as exc:
+        raise ConfigError.single(
+            str(path), f"not a resolved experiment config (name, controller.desired_wrench): {exc}"
+        ) from None
+    if not isinstance(name, str) or not name or len(wrench) != 6:
+        raise ConfigError.single(
+            str(path), "needs a name and a 6-element controller.desired_wrench"
+        )
+    return name, wrench
+
+
+def _log_directory(run_dir: Path, stage: str, entry: Any) -> tuple[Path, str]:
+    """The stage's log directory and its status, marked by the directory name."""
+    names = [f"{stage}.{status}" for status in MARKED_STATUSES]
+    logged = entry.get("log") if isinstance(entry, dict) else None
+    candidates = [logged] if isinstance(logged, str) else []
+    candidates += [stage, *names]
+    for candidate in candidates:
+        path = run_dir / candidate
+        if path.is_dir():
+            marked = candidate.rpartition(".")[2] if candidate in names else COMPLETE
+            return path, marked
+    raise ConfigError.single(
+        str(run_dir / stage),
+        f"{SUMMARY} lists stage {stage} but there is no stage log "
+        f"({', '.join(dict.fromkeys(candidates))})",
+    )
+
+
+def _read_stage_log(run_dir: Path, stage: str, entry: Any) -> StageLog:
+    from fcctl.experiment.metrics import pose_deviation
+
+    path, status = _log_directory(run_dir, stage, entry)
+    try:
+        t_ref, reference = read_topic(path, "/fcctl/reference_pose")
+        t_c, desired = read_topic(path, "/fcctl/desired_pose")
+        t_state, states = read_topic(path, "/fcctl/controller/state")
+        t_p, wrenches = read_topic(path, "/fcctl/contact/wrench")
+    except LogError as exc:
+        raise ConfigError.single(str(path), f"cannot read the stage log: {exc}") from None
+    if not (np.array_equal(t_ref, t_c) and np.array_equal(t_state, t_c)):
+        raise ConfigError.single(
+            str(path),
+            "reference pose, desired pose and controller state are not logged at the same "
+            f"instants ({len(t_ref)}, {len(t_c)} and {len(t_state)} messages)",
+        )
+    deviation = pose_deviation(_pose_rows(reference), _pose_rows(desired))
+    return StageLog(
+        stage=stage,
+        status=status,
+        path=path,
+        controller_time=t_c / 1e9,
+        desired_deviation=deviation,
+        delta=np.array([m.delta for m in states], dtype=np.float64),
+        desired_force=np.array([m.desired_wrench_tcp.force.z for m in states], dtype=np.float64),
+        plant_time=t_p / 1e9,
+        contact_force=-np.array([m.wrench.force.z for m in wrenches], dtype=np.float64),
+        simulated_time=_simulated_time(entry),
+    )
+
+
+def _simulated_time(entry: Any) -> float | None:
+    value = entry.get("simulated_time_s") if isinstance(entry, dict) else None
+    if isinstance(value, int | float) and not isinstance(value, bool) and np.isfinite(value):
+        return float(value)
+    return None
+
+
+def _pose_rows(messages: list[Any]) -> np.ndarray:
+    """(x, y, z, qx, qy, qz, qw) rows of PoseStamped messages."""
+    rows = [
+        (
+            m.pose.position.x,
+            m.pose.position.y,
+            m.pose.position.z,
+            m.pose.orientation.x,
+            m.pose.orientation.y,
+            m.pose.orientation.z,
+            m.pose.orientation.w,
+        )
+        for m in messages
+    ]
+    return np.array(rows, dtype=np.float64).reshape(-1, 7)
