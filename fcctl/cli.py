@@ -7,6 +7,7 @@ them, so that `fcctl --help` and `fcctl validate` answer quickly.
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -103,6 +104,14 @@ def simulate(
     overwrite: Annotated[
         bool, typer.Option("--overwrite", help="Replace the contents of an existing --out.")
     ] = False,
+    plot: Annotated[
+        bool,
+        typer.Option(
+            "--plot",
+            help="At the end, write the paper-style figures into the run directory, as "
+            "`fcctl plot` does (also after a failed stage: what was logged).",
+        ),
+    ] = False,
 ) -> None:
     """Simulate an experiment: closed loop, MCAP logs and summary.json in the run directory."""
     from fcctl.config import STAGES, load_experiment
@@ -121,8 +130,39 @@ def simulate(
     for name, metrics in result.summary["stages"].items():
         typer.echo("\n".join(stage_lines(name, metrics)))
     typer.echo(f"run directory: {result.directory}  (status: {result.summary['status']})")
+    if plot:
+        if result.error is None:
+            _plot(result.directory)
+        else:  # plot what was logged; the failed run decides the exit code
+            with contextlib.suppress(typer.Exit):
+                _plot(result.directory)
     if result.error is not None:
         _fail(1, f"run failed: {result.error}")
+
+
+def _plot(directory: Path) -> None:
+    from fcctl.plots import plot_directory
+
+    written = guarded(lambda: plot_directory(directory))
+    typer.echo("\n".join(f"wrote {path}" for path in written))
+
+
+@app.command("plot")
+def plot_command(
+    run_dir: Annotated[
+        Path,
+        typer.Argument(
+            help="Run directory written by `fcctl simulate` (or a sweep directory).",
+        ),
+    ],
+) -> None:
+    """Write the paper-style figures of a run from its logs alone, as PNG and PDF.
+
+    fig09_x, fig10_beta (point_surface) or fig11_x, fig12_beta (form_fit), else NAME_x, NAME_beta.
+
+    Plus a figure of δ and the contact force: fig09_10_, fig11_12_ or NAME_delta_force.
+    """
+    _plot(run_dir)
 
 
 @app.command("design-sensor")
