@@ -158,6 +158,88 @@ def bench(
     typer.echo("\n".join(result.lines()))
 
 
+@app.command()
+def sweep(
+    spec: Annotated[
+        Path, typer.Argument(help="Sweep spec (YAML), e.g. configs/sweeps/drift_vs_friction.yaml.")
+    ],
+    out: Annotated[
+        Path,
+        typer.Option(
+            "--out",
+            "-o",
+            help="Sweep directory. Run the same command again to finish an interrupted sweep: "
+            "only runs not yet recorded are done.",
+        ),
+    ],
+    workers: Annotated[
+        int | None,
+        typer.Option(min=1, help="Local worker processes; default: all cores."),
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            help="Run on an existing Dask cluster instead, e.g. tcp://HOST:8786 (its scheduler)."
+        ),
+    ] = None,
+    set_: SetOption = None,
+    retry_failed: Annotated[
+        bool, typer.Option("--retry-failed", help="Run the runs recorded as failed again.")
+    ] = False,
+    overwrite: Annotated[
+        bool, typer.Option("--overwrite", help="Empty --out first (start the sweep again).")
+    ] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+) -> None:
+    """Run a parameter study: every run of a sweep spec, results in DIR/results.csv and .parquet.
+
+    Exit code 0 when every run is recorded (failed runs are results too, listed at the end),
+    1 when the sweep was interrupted, 2 on a bad spec or directory.
+    """
+    from fcctl.experiment.interrupt import stop_on_signals
+    from fcctl.sweep import DaskExecutor, Executor, LocalExecutor, load_sweep, run_sweep
+    from fcctl.sweep.progress import ProgressBar
+
+    if workers is not None and scheduler is not None:
+        _fail(2, "error: give either --workers (local processes) or --scheduler (Dask), not both")
+    loaded = guarded(lambda: load_sweep(spec, set_ or []))
+    executor: Executor = (
+        DaskExecutor(scheduler) if scheduler is not None else LocalExecutor(workers)
+    )
+    typer.echo(
+        f"sweep {loaded.spec.name}: {len(loaded.runs)} runs on {executor.description}", err=True
+    )
+    with (
+        stop_on_signals() as flag,
+        ProgressBar(loaded.spec.name, enabled=None if not quiet else False) as bar,
+    ):
+        result = guarded(
+            lambda: run_sweep(
+                loaded,
+                out,
+                executor=executor,
+                should_stop=flag,
+                on_progress=bar,
+                overwrite=overwrite,
+                retry_failed=retry_failed,
+            )
+        )
+    if result.skipped:
+        typer.echo(f"{result.skipped} of {result.total} runs were already recorded")
+    typer.echo(
+        f"ran {result.ran}: {result.complete} complete, {result.failed} failed, "
+        f"{result.pending} pending of {result.total}"
+    )
+    for index, run_id, error in result.failures[:10]:
+        typer.echo(f"  failed run {index} ({run_id}): {error}")
+    if len(result.failures) > 10:
+        typer.echo(f"  ... and {len(result.failures) - 10} more (see the status column)")
+    typer.echo(f"results: {result.tables[0]}, {result.tables[1]}")
+    if result.pending:
+        reason = f"interrupted by {result.stopped_by}" if result.stopped_by else "incomplete"
+        _fail(1, f"sweep {reason}: run the same command again to do the {result.pending} left")
+
+
 def main() -> None:
     """Console-script entry point."""
     try:

@@ -1,0 +1,45 @@
+"""Parameter sweeps: a spec of axes over config paths, run locally or on a Dask cluster.
+
+    sweep = load_sweep("configs/sweeps/drift_vs_friction.yaml")   # validates every run
+    result = run_sweep(sweep, Path("runs/friction"), executor=LocalExecutor(2))
+    plot_sweep(Path("runs/friction"))                              # fcctl.sweep.plots
+
+Every finished run is recorded at once under DIR/points/; running the same sweep into the same
+directory again does only what is missing. See `fcctl.sweep.results` for the directory layout.
+"""
+
+from __future__ import annotations
+
+from fcctl.sweep.executors import (
+    DaskExecutor,
+    Executor,
+    ExecutorError,
+    InProcessExecutor,
+    LocalExecutor,
+)
+from fcctl.sweep.points import Run, Sweep, available_metrics, load_sweep
+from fcctl.sweep.results import is_sweep_directory, read_records
+from fcctl.sweep.run import SweepProgress, SweepResult, run_sweep, write_tables
+from fcctl.sweep.spec import AxisSpec, RandomSpec, RangeSpec, SweepSpec
+
+__all__ = [
+    "AxisSpec",
+    "DaskExecutor",
+    "Executor",
+    "ExecutorError",
+    "InProcessExecutor",
+    "LocalExecutor",
+    "RandomSpec",
+    "RangeSpec",
+    "Run",
+    "Sweep",
+    "SweepProgress",
+    "SweepResult",
+    "SweepSpec",
+    "available_metrics",
+    "is_sweep_directory",
+    "load_sweep",
+    "read_records",
+    "run_sweep",
+    "write_tables",
+]

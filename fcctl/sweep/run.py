@@ -1,0 +1,232 @@
+"""Run a sweep into its directory, recording every run as it finishes; resume where it stopped.
+
+Running the same sweep into the same directory again skips every run already recorded
+(complete or failed; failed ones again with `retry_failed`) and runs the rest: after Ctrl-C, a
+killed worker or a killed main process, nothing finished is lost and nothing is done twice.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from fcctl.config import resolved_yaml
+from fcctl.errors import ConfigError
+from fcctl.sweep.executors import Executor, LocalExecutor
+from fcctl.sweep.points import Run, Sweep, read_resolved
+from fcctl.sweep.results import (
+    BASE_FILE,
+    CSV_FILE,
+    PARQUET_FILE,
+    POINTS_DIR,
+    RUNS_DIR,
+    SPEC_FILE,
+    SUMMARY_FILE,
+    read_records,
+    table_columns,
+    table_rows,
+    write_atomic,
+    write_csv,
+    write_parquet,
+    write_record,
+)
+from fcctl.sweep.worker import COMPLETE, FAILED, INTERRUPTED, RunOutcome, RunTask, StopCheck
+
+
+@dataclass(frozen=True)
+class SweepProgress:
+    """Counts after each recorded run (for a progress bar)."""
+
+    total: int
+    recorded: int  # complete + failed, including earlier invocations
+    failed: int
+    started_with: int  # recorded before this invocation
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """What `run_sweep` did."""
+
+    directory: Path
+    total: int
+    skipped: int  # already recorded before this invocation
+    ran: int  # recorded by this invocation
+    complete: int
+    failed: int
+    stopped_by: str | None
+    tables: tuple[Path, ...]
+    failures: tuple[tuple[int, str, str], ...]  # (index, run_id, error) of failed runs
+
+    @property
+    def pending(self) -> int:
+        return self.total - self.complete - self.failed
+
+
+def run_sweep(
+    sweep: Sweep,
+    out: Path,
+    *,
+    executor: Executor | None = None,
+    should_stop: StopCheck | None = None,
+    on_progress: Callable[[SweepProgress], None] | None = None,
+    overwrite: bool = False,
+    retry_failed: bool = False,
+) -> SweepResult:
+    """Run every run of `sweep` not yet recorded in `out`, recording each as it finishes.
+
+    Args:
+        sweep: from `load_sweep`.
+        out: the sweep directory; created, or resumed if it holds the same sweep.
+        executor: where runs execute; default `LocalExecutor()` (all cores).
+        should_stop: polled while running; a signal name stops the sweep (runs in flight are
+            abandoned and run again next time).
+        on_progress: called after each recorded run.
+        overwrite: empty `out` first if it holds something else.
+        retry_failed: run failed runs again.
+
+    Raises:
+        ConfigError: `out` is a file, holds something else, or holds a different sweep.
+        ExecutorError: the executor cannot start (no Dask scheduler at the address).
+    """
+    executor = executor if executor is not None else LocalExecutor()
+    _prepare(sweep, out, overwrite)
+    records = read_records(out)
+    by_id = {run.run_id: run for run in sweep.runs}
+    finished = {
+        rid
+        for rid, record in records.items()
+        if rid in by_id and (record["status"] == COMPLETE or not retry_failed)
+    }
+    todo = [run for run in sweep.runs if run.run_id not in finished]
+    keep_runs = sweep.spec.keep == "runs"
+    tasks = [
+        RunTask(
+            run.run_id,
+            run.config,
+            tuple(sweep.spec.metrics),
+            str(out / RUNS_DIR / run.run_id) if keep_runs else None,
+        )
+        for run in todo
+    ]
+    status = {rid: records[rid]["status"] for rid in finished}
+    skipped = len(finished)
+    ran = 0
+
+    def progress() -> None:
+        if on_progress is not None:
+            failed = sum(1 for s in status.values() if s == FAILED)
+            on_progress(SweepProgress(len(sweep.runs), len(status), failed, skipped))
+
+    progress()
+    try:
+        for outcome in executor.run(tasks, should_stop):
+            if outcome.status == INTERRUPTED:
+                continue  # not a result: it runs again next time
+            run = by_id[outcome.run_id]
+            write_record(out, _record(run, outcome, keep_runs))
+            status[run.run_id] = outcome.status
+            ran += 1
+            progress()
+    finally:
+        tables = write_tables(out, sweep)
+    complete = sum(1 for s in status.values() if s == COMPLETE)
+    failed_ids = {rid for rid, s in status.items() if s == FAILED}
+    records = read_records(out)
+    failures = tuple(
+        (run.index, run.run_id, str(records[run.run_id].get("error")))
+        for run in sweep.runs
+        if run.run_id in failed_ids
+    )
+    stopped_by = should_stop() if should_stop is not None else None
+    return SweepResult(
+        out, len(sweep.runs), skipped, ran, complete, len(failed_ids), stopped_by, tables, failures
+    )
+
+
+def _record(run: Run, outcome: RunOutcome, keep_runs: bool) -> dict[str, Any]:
+    return {
+        "run_id": run.run_id,
+        "index": run.index,
+        "values": dict(run.values),
+        "seed": run.seed,
+        "stage": run.stage,
+        "status": outcome.status,
+        "error": outcome.error,
+        "metrics": outcome.metrics,
+        "wall_s": outcome.wall_s,
+        "worker": outcome.worker,
+        "run_dir": f"{RUNS_DIR}/{run.run_id}" if keep_runs else None,
+        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+
+
+def _prepare(sweep: Sweep, out: Path, overwrite: bool) -> None:
+    """Create the sweep directory, or check that it holds this very sweep."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError.single(str(out), "exists and is not a directory", path="--out")
+    spec_text = sweep.resolved_yaml()
+    base_text = resolved_yaml(sweep.base.config)
+    spec_file = out / SPEC_FILE
+    if out.is_dir() and any(out.iterdir()) and not overwrite:
+        if not spec_file.is_file():
+            raise ConfigError.single(
+                str(out),
+                "exists, is not empty and holds no sweep; choose another --out or pass --overwrite",
+                path="--out",
+            )
+        differs = _differences(read_resolved(spec_file), sweep.resolved)
+        base_file = out / BASE_FILE
+        if base_file.is_file() and base_file.read_text(encoding="utf-8") != base_text:
+            differs.append("the base experiment")
+        if differs:
+            raise ConfigError.single(
+                str(spec_file),
+                f"this directory holds a different sweep (it differs in {', '.join(differs)}); "
+                "resume it with the spec it was started with, choose another --out, or pass "
+                "--overwrite to start again",
+            )
+        return  # resume
+    if out.is_dir() and overwrite:
+        shutil.rmtree(out)
+    (out / POINTS_DIR).mkdir(parents=True, exist_ok=True)
+    if sweep.spec.keep == "runs":
+        (out / RUNS_DIR).mkdir(exist_ok=True)
+    write_atomic(out / BASE_FILE, base_text)
+    write_atomic(spec_file, spec_text)  # last: a directory with sweep.yaml is ready to resume
+
+
+def _differences(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
+    keys = sorted(set(old) | set(new))
+    return [key for key in keys if old.get(key) != new.get(key)]
+
+
+def write_tables(out: Path, sweep: Sweep) -> tuple[Path, ...]:
+    """Rebuild results.csv, results.parquet and summary.json from the run records."""
+    records = read_records(out)
+    ids = {run.run_id for run in sweep.runs}
+    mine = [r for rid, r in records.items() if rid in ids]
+    columns = table_columns(sweep.axis_paths, sweep.spec.metrics)
+    if sweep.spec.keep == "runs":
+        columns.append("run_dir")
+    rows = table_rows(mine, sweep.axis_paths, sweep.spec.metrics)
+    for row, record in zip(rows, sorted(mine, key=lambda r: int(r["index"])), strict=True):
+        row["run_dir"] = record.get("run_dir")
+    write_csv(out / CSV_FILE, columns, rows)
+    write_parquet(out / PARQUET_FILE, columns, rows)
+    complete = sum(1 for r in mine if r["status"] == COMPLETE)
+    failed = sum(1 for r in mine if r["status"] == FAILED)
+    summary = {
+        "name": sweep.spec.name,
+        "runs": len(sweep.runs),
+        "complete": complete,
+        "failed": failed,
+        "pending": len(sweep.runs) - complete - failed,
+        "status": "complete" if complete + failed == len(sweep.runs) else "incomplete",
+    }
+    write_atomic(out / SUMMARY_FILE, json.dumps(summary, indent=2) + "\n")
+    return out / CSV_FILE, out / PARQUET_FILE
