@@ -56,7 +56,7 @@ def _sequential(pin: Any, model: Any, q0: np.ndarray, K: int, steps: int, h: flo
 def _batched(
     pin: Any, model: Any, q0: np.ndarray, K: int, steps: int, h: float, threads: int, n: int
 ) -> None:
-    pool = pin.ModelPool(model, K)
+    pool = pin.ModelPool(model, max(K, threads))  # one Data per thread at least
     Q = np.asfortranarray(np.tile(q0[:, None], (1, K)))
     V = np.zeros((model.nv, K), order="F")
     TAU = np.zeros((model.nv, K), order="F")
