@@ -251,3 +251,30 @@ def test_a_killed_worker_costs_only_its_runs_a_retry(write_spec: Write, tmp_path
 def _metrics_in_process(sweep: Sweep, out: Path) -> dict[str, tuple[str, dict[str, object]]]:
     run_sweep(sweep, out, executor=InProcessExecutor())
     return _metrics(out)
+
+
+def test_keep_runs_writes_a_run_directory_per_run(write_spec: Write, tmp_path: Path) -> None:
+    spec = load_sweep(
+        write_spec(
+            f"""base: BASE
+overrides: {{{SHORT}}}
+stages: [none, 4.2]
+metrics: {METRICS}
+keep: runs
+"""
+        )
+    )
+    out = tmp_path / "out"
+    result = run_sweep(spec, out, executor=InProcessExecutor())
+    assert result.complete == 2
+    for run in spec.runs:
+        record = read_records(out)[run.run_id]
+        run_dir = out / record["run_dir"]
+        summary = json.loads((run_dir / "summary.json").read_text())
+        assert summary["status"] == "complete" and list(summary["stages"]) == [run.stage]
+        assert (run_dir / run.stage / f"{run.stage}.mcap").is_file()
+        metrics = summary["stages"][run.stage]
+        assert record["metrics"]["peak_normal_force_N"] == metrics["peak_normal_force_N"]
+    with open(out / "results.csv", encoding="utf-8") as stream:
+        rows = list(csv.DictReader(stream))
+    assert [r["run_dir"] for r in rows] == [f"runs/{r.run_id}" for r in spec.runs]
