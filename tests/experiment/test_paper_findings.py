@@ -155,3 +155,25 @@ def test_a_sensor_offset_drifts_the_pose_only_without_detection(stage: str, drif
     ).config
     _, clean = measure_stage(unbiased)
     assert abs(clean["desired_beta_drift_mrad"]) < 0.05 and abs(clean["desired_x_drift_mm"]) < 0.02
+
+
+def test_an_environment_term_in_the_assumed_compliance_biases_the_force() -> None:
+    """§3 sums environment, robot and sensor compliance. The object pose (10) is measured at
+    the contact as it already yielded, so an environment term adds to the commanded offset
+    without adding to the spring that makes the force: f = f_d (1 + c_env / c_z) along z."""
+    from fcctl.control.compliance import assumed_compliance
+    from fcctl.plant.multibody import sensor_stiffness
+    from fcctl.robot.arm import MountGeometry
+
+    coupled = ["controller.compliance_model=tcp_coupled", "task.duration=6.0"]
+    base = load_experiment(None, coupled).config
+    c_z = assumed_compliance(
+        "tcp_coupled", sensor_stiffness(base), MountGeometry.from_config(base).T_s_a
+    )[2, 2]
+    _, plain = measure_stage(base)
+    biased_config = load_experiment(
+        None, [*coupled, f"controller.environment_compliance=[0, 0, {0.5 * c_z}, 0, 0, 0]"]
+    ).config
+    _, biased = measure_stage(biased_config)
+    assert plain["normal_force_final_mean_N"] == pytest.approx(100.0, rel=0.02)
+    assert biased["normal_force_final_mean_N"] == pytest.approx(150.0, rel=0.03)
