@@ -23,6 +23,7 @@ from fcctl.config.models import (
     Matrix6,
     Stage,
     cross_field_problems,
+    resolve_derived,
 )
 from fcctl.errors import ConfigError, Problem
 
@@ -62,6 +63,7 @@ def load_experiment(
     apply_overrides(doc, overrides)
     config = validate(doc, ExperimentConfig)
     problems = []
+    config = resolve_derived(config)
     for dotted, message in cross_field_problems(config):
         location, _ = doc.locate(tuple(dotted.split(".")))
         problems.append(Problem(location, dotted, message))

@@ -192,6 +192,37 @@ class FrictionConfig(Model):
     stick_damping: NonNegative = Field(2e3, description="tangential damping while sticking [N s/m]")
 
 
+class ConveyorConfig(Model):
+    """A conveyor carrying the object (a car body, §2): constant speed or stop-and-go.
+
+    The speed follows a minimum-jerk profile up and down (no jerk into the car body), so the
+    position is smooth: ramp up, cruise, ramp down, stand still, and again (stop_and_go); or
+    ramp up once and keep going (constant).
+    """
+
+    velocity: Vec3 = Field(description="velocity while running at full speed, world frame [m/s]")
+    profile: Literal["constant", "stop_and_go"] = Field(
+        "constant", description="constant: keeps going once started; stop_and_go: runs and stops"
+    )
+    start: NonNegative = Field(0.0, description="the conveyor starts moving at this time [s]")
+    ramp_duration: NonNegative = Field(
+        0.2, description="speed-up and slow-down, each (minimum-jerk speed profile) [s]"
+    )
+    run_duration: Positive = Field(
+        1.0, description="stop_and_go: moving time per cycle, ramps included [s]"
+    )
+    stop_duration: Positive = Field(0.5, description="stop_and_go: standing time per cycle [s]")
+
+    @model_validator(mode="after")
+    def _ramps_fit(self) -> ConveyorConfig:
+        if self.profile == "stop_and_go" and 2.0 * self.ramp_duration > self.run_duration:
+            raise ValueError(
+                f"run_duration ({self.run_duration} s) must hold both ramps "
+                f"(2 × ramp_duration = {2.0 * self.ramp_duration} s)"
+            )
+        return self
+
+
 class ObjectConfig(Model):
     """The object the tool touches; it may yield (a car body on its suspension) and move."""
 
@@ -204,6 +235,48 @@ class ObjectConfig(Model):
     damping: NonNegative = Field(0.0, description="suspension damping [N s/m]")
     mass: Positive = Field(300.0, description="effective mass moving on the suspension [kg]")
     velocity: Vec3 = Field((0.0, 0.0, 0.0), description="conveyor velocity, world frame [m/s]")
+    conveyor: ConveyorConfig | None = Field(
+        None, description="a conveyor with a speed profile (instead of the constant `velocity`)"
+    )
+
+    @model_validator(mode="after")
+    def _one_motion(self) -> ObjectConfig:
+        if self.conveyor is not None and any(v != 0.0 for v in self.velocity):
+            raise ValueError(
+                "give the motion one way: velocity (constant from t = 0) or conveyor, not both"
+            )
+        return self
+
+    @property
+    def moves(self) -> bool:
+        """True if the object moves with a conveyor."""
+        return self.conveyor is not None or any(v != 0.0 for v in self.velocity)
+
+
+class SurfaceStepConfig(Model):
+    """A step in the surface height along one tangential axis of the object frame (contour
+    following, §2.2).
+
+    The surface rises toward the tool by `height` over `width`, with a smooth (C¹, cubic)
+    edge that starts at `position`. Height field model: the penetration is measured along the
+    object normal z and the slope h'(u) turns the normal force into a tangential push
+    −f_n·h'; valid for small slopes (checked: at most 0.5).
+    """
+
+    height: Finite = Field(description="rise toward the tool [m]; negative: the surface falls")
+    position: Finite = Field(description="start of the edge along `axis`, object frame [m]")
+    width: Positive = Field(0.005, description="length of the edge along `axis` [m]")
+    axis: Literal["x", "y"] = Field("y", description="tangential object axis the step runs along")
+
+    @model_validator(mode="after")
+    def _small_slope(self) -> SurfaceStepConfig:
+        slope = 1.5 * abs(self.height) / self.width  # steepest point of the cubic edge
+        if slope > 0.5:
+            raise ValueError(
+                f"the edge is too steep for the height-field contact model: largest slope "
+                f"1.5 |height| / width = {slope:.3g} (at most 0.5; make width longer)"
+            )
+        return self
 
 
 class ContactConfig(Model):
@@ -220,6 +293,58 @@ class ContactConfig(Model):
     tilt_damping: NonNegative = Field(200.0, description="full: [N m s/rad]")
     face_radius: Positive = Field(0.1, description="full: radius of the contact face [m]")
     object: ObjectConfig = ObjectConfig()
+    surface_step: SurfaceStepConfig | None = Field(
+        None, description="point_surface, form_fit: a step in the surface (contour following)"
+    )
+
+
+Probability = Annotated[float, Field(ge=0.0, lt=1.0, allow_inf_nan=False)]
+PacketIndices = tuple[Annotated[int, Field(ge=0)], ...]
+
+
+class PacketConfig(Model):
+    """Lost and late packets on the interface (§2); drawn from the run's seeded generator.
+
+    Packet k is the segment the controller sends at t = k·T0. A lost packet never arrives; a
+    late one arrives `late_cycles` after its due time (and is dropped if a newer segment has
+    arrived by then). Either way the robot keeps executing the segment it has: its knots go
+    on into the future, so the command continues without a jump. Random losses are
+    independent, or come in bursts (a two-state Gilbert model: a loss is followed by another
+    with probability 1 − 1/burst_length) with the same long-run share `loss_probability`.
+    """
+
+    loss_probability: Probability = Field(0.0, description="long-run share of lost packets")
+    burst_length: Annotated[float, Field(ge=1.0, allow_inf_nan=False)] | None = Field(
+        None,
+        description="mean number of consecutive lost packets; null: independent losses "
+        "(mean burst 1/(1 − loss_probability))",
+    )
+    late_probability: Probability = Field(
+        0.0, description="share of the packets not lost that arrive late"
+    )
+    late_cycles: Annotated[int, Field(ge=1)] = Field(
+        1, description="a late packet arrives this many cycles after its due time"
+    )
+    lost: PacketIndices = Field((), description="fixed pattern: packets (cycle indices) lost")
+    late: PacketIndices = Field((), description="fixed pattern: packets (cycle indices) late")
+
+    @model_validator(mode="after")
+    def _consistent(self) -> PacketConfig:
+        p, burst = self.loss_probability, self.burst_length
+        if burst is not None and p > 0.0 and burst < p / (1.0 - p):
+            raise ValueError(
+                f"loss_probability {p} needs bursts of mean length at least p / (1 − p) = "
+                f"{p / (1.0 - p):.3g} packets (burst_length is {burst})"
+            )
+        both = sorted(set(self.lost) & set(self.late))
+        if both:
+            raise ValueError(f"packets {both} are listed both as lost and as late")
+        return self
+
+    @property
+    def active(self) -> bool:
+        """True if any packet can be lost or late."""
+        return bool(self.loss_probability or self.late_probability or self.lost or self.late)
 
 
 class InterfaceConfig(Model):
@@ -231,6 +356,30 @@ class InterfaceConfig(Model):
     )
     horizon_cycles: Annotated[int, Field(ge=1)] = Field(
         8, description="length of the predictive trajectory segment [T0]"
+    )
+    horizon_time_constants: Positive | None = Field(
+        None,
+        description="segment length in servo time constants τ = 1/(2π robot.servo.bandwidth) "
+        "instead; rounded up to whole cycles, it sets horizon_cycles",
+    )
+    packets: PacketConfig = PacketConfig()
+
+
+class TrackingConfig(Model):
+    """Vision or distance measurement of the object position (§2): a moving car body.
+
+    A measurement of the object's displacement (world frame) is taken every `period` and
+    reaches the controller `delay` later. The controller moves the reference with it; with
+    `controller.extrapolation: deviation` it extrapolates the measurement over its age and
+    over the segment with a velocity estimate (low-passed differences of measurements).
+    """
+
+    enabled: bool = Field(False, description="the reference follows the measured object")
+    period: Positive = Field(0.02, description="a new measurement this often [s]")
+    delay: NonNegative = Field(0.0, description="age of a measurement when it arrives [s]")
+    noise_std: NonNegative = Field(0.0, description="white noise σ per axis [m]")
+    velocity_time_constant: Positive = Field(
+        0.1, description="low-pass of the velocity estimate [s]"
     )
 
 
@@ -291,9 +440,99 @@ class DetectionConfig(Model):
         return self
 
 
+TcpAxis = Literal["x", "y", "z"]
+
+
+class DirectConfig(Model):
+    """Direct sensor control (the §2 baseline): motion increments from the force error.
+
+    Every T0, on each force-controlled tcp axis: e = f_d − f (measured, tared),
+    x_cmd(k+1) = x_cmd(k) + kp e(k) + ki Σe, sent as a target one period after it arrives
+    (no prediction); the other axes hold the reference. Gains not given are tuned
+    (fcctl.control.direct): with k the stiffness from command to force along the axis and τ
+    the loop's delay (interface and servo), the crossover ω_c leaves `phase_margin` after the
+    integrator (90°), the PI zero at `zero_ratio` ω_c and the delay ω_c τ, and stays below
+    `resonance_fraction` of the tool's lowest natural frequency; then
+    kp = ω_c T0 / (k √(1 + zero_ratio²)) and ki = kp zero_ratio ω_c T0.
+    """
+
+    axes: Annotated[tuple[TcpAxis, ...], Field(min_length=1)] = Field(
+        ("z",), description="force-controlled translational tcp axes (the others hold x_r)"
+    )
+    execution: Literal["hold", "increment"] = Field(
+        "hold",
+        description="how the robot runs each target: hold: a single knot it reaches at rest "
+        "(no prediction); increment: the motion increment as a velocity over the period (a "
+        "second knot one more increment on: what a motion-increment interface does)",
+    )
+    kp: Positive | None = Field(None, description="increment per force error [m/N]; null: tuned")
+    ki: NonNegative | None = Field(
+        None, description="increment per summed force error [m/N]; null: tuned"
+    )
+    contact_stiffness: Positive | None = Field(
+        None,
+        description="stiffness from commanded position to force the gains are tuned for, "
+        "sensor + tool + environment [N/m]; null: 1/C of the assumed compliance (rigid object)",
+    )
+    crossover: Positive | None = Field(
+        None, description="tuning: crossover ω_c [rad/s]; null: from the phase margin"
+    )
+    phase_margin: Annotated[float, Field(gt=0.0, lt=90.0)] = Field(
+        45.0, description="tuning: phase margin at the crossover [deg]"
+    )
+    zero_ratio: Annotated[float, Field(ge=0.0, le=1.0)] = Field(
+        0.25, description="tuning: PI zero at this fraction of the crossover [-]"
+    )
+    resonance_fraction: Annotated[float, Field(gt=0.0, le=1.0)] = Field(
+        0.125,
+        description="tuning: the crossover stays below this fraction of the tool's lowest "
+        "natural frequency on the sensor [-]",
+    )
+
+    @field_validator("axes")
+    @classmethod
+    def _distinct(cls, value: tuple[str, ...]) -> tuple[str, ...]:
+        if len(set(value)) != len(value):
+            raise ValueError("an axis is listed twice")
+        return value
+
+
+class ImpedanceConfig(Model):
+    """Impedance-based adaptation of the desired pose and force (§2.2), per DOF.
+
+    Each cycle, over the future ʳx_d(k..k+n) (ʳx_d(k−1) fixed, ʳx_d(k+n+1) = ʳx_d(k+n)):
+    minimise Σ_i ‖K ʳx_d(k+i) − ʳx_e(k+i)‖² + ‖D/(2T0) (ʳx_d(k+i+1) − ʳx_d(k+i−1))‖²
+    + ‖M/T0² (ʳx_d(k+i+1) − 2 ʳx_d(k+i) + ʳx_d(k+i−1))‖², eq. (1)-(3), for i = 0..n.
+    ʳx_e is the modification of explicit force control (the §3 controller's desired pose
+    relative to the reference, its own prediction for the future); ʳx_d is commanded, and
+    f_d = f_nominal + C⁻¹ (ʳx_d − ʳx_e). K = 1, D = M = 0 is explicit force control; K = 1 in
+    the static case leaves f_d unbiased. Order (x, y, z, α, β, γ), reference frame.
+    """
+
+    enabled: bool = Field(False, description="adapt x_d and f_d by eq. (1)-(3)")
+    stiffness: NonNegativeVec6 = Field((1.0,) * 6, description="K per DOF [-] (1: unbiased)")
+    damping: NonNegativeVec6 = Field((0.0,) * 6, description="D per DOF [s]")
+    inertia: NonNegativeVec6 = Field((0.0,) * 6, description="M per DOF [s²]")
+    horizon_cycles: Annotated[int, Field(ge=1, le=2000)] = Field(
+        50, description="n_imp: equations i = 0..n_imp, i.e. n_imp + 1 future values [T0]"
+    )
+
+
 class ControllerConfig(Model):
     """The §3 controller and, from the §4 issue on, its compensation stage."""
 
+    type: Literal["predictive", "direct"] = Field(
+        "predictive",
+        description="predictive: desired pose and predictive segment (§2, §3); direct: force "
+        "error to motion increments every T0 (the baseline §2 argues against)",
+    )
+    direct: DirectConfig = DirectConfig()
+    extrapolation: Literal["deviation", "none"] = Field(
+        "deviation",
+        description="moving reference (tracking, moves in contact): deviation: the segment "
+        "extrapolates the reference and the deviation x_d − x_r (§2); none: it holds x_d",
+    )
+    impedance: ImpedanceConfig = ImpedanceConfig()
     desired_wrench: Vec6 = Field(
         description="ftd, mtd: wrench the robot exerts on the object, tcp frame [N, N m]"
     )
@@ -398,24 +637,96 @@ class ExperimentConfig(Model):
     sensor: SensorConfig
     contact: ContactConfig = ContactConfig()
     interface: InterfaceConfig = InterfaceConfig()
+    tracking: TrackingConfig = TrackingConfig()
     controller: ControllerConfig
     task: TaskConfig
     plant: PlantConfig = PlantConfig()
     logging: LoggingConfig = LoggingConfig()
 
 
+def servo_time_constant(config: ExperimentConfig) -> float:
+    """The robot's servo time constant τ = 1/(2π bandwidth) [s] (§2: "robot time constants")."""
+    return 1.0 / (2.0 * math.pi * config.robot.servo.bandwidth)
+
+
+def horizon_from_time_constants(config: ExperimentConfig) -> int | None:
+    """Segment length [cycles] for `interface.horizon_time_constants`, rounded up; None if
+    the horizon is given in cycles."""
+    interface = config.interface
+    if interface.horizon_time_constants is None:
+        return None
+    cycles = interface.horizon_time_constants * servo_time_constant(config) / interface.period
+    return max(1, math.ceil(cycles - 1e-9))
+
+
+def resolve_derived(config: ExperimentConfig) -> ExperimentConfig:
+    """The config with derived values written in: horizon_cycles from horizon_time_constants.
+
+    Loading the result again derives the same values, so the resolved config round-trips.
+    """
+    cycles = horizon_from_time_constants(config)
+    if cycles is None or cycles == config.interface.horizon_cycles:
+        return config
+    interface = config.interface.model_copy(update={"horizon_cycles": cycles})
+    return config.model_copy(update={"interface": interface})
+
+
+def interface_cycles(config: ExperimentConfig) -> int:
+    """Number of interface cycles of the run (the last one may be shorter)."""
+    steps = round(config.task.duration / config.plant.step)
+    ratio = max(1, round(config.interface.period / config.plant.step))
+    return -(-steps // ratio)
+
+
 def cross_field_problems(config: ExperimentConfig) -> list[tuple[str, str]]:
     """Checks that span sections, as (dotted path, message); empty when consistent."""
     problems: list[tuple[str, str]] = []
     interface = config.interface
-    if interface.latency_cycles >= interface.horizon_cycles:
+    ctrl = config.controller
+    horizon = interface.horizon_cycles
+    derived = horizon_from_time_constants(config)
+    if derived is not None:
+        horizon = derived
+        segment = (
+            f"the segment, horizon_time_constants ({interface.horizon_time_constants:g} τ with "
+            f"τ = {1e3 * servo_time_constant(config):.3g} ms: {derived} cycle(s) of "
+            f"{1e3 * interface.period:g} ms)"
+        )
+    else:
+        segment = f"the segment, horizon_cycles ({horizon})"
+    if ctrl.type == "predictive" and interface.latency_cycles >= horizon:
         problems.append(
             (
                 "interface.latency_cycles",
-                f"({interface.latency_cycles}) must be shorter than the segment, horizon_cycles "
-                f"({interface.horizon_cycles}): the robot would run out of trajectory",
+                f"({interface.latency_cycles}) must be shorter than {segment}: the robot "
+                "would run out of trajectory",
             )
         )
+    packets = interface.packets
+    if (
+        ctrl.type == "predictive"
+        and (packets.late_probability or packets.late)
+        and interface.latency_cycles + packets.late_cycles >= horizon
+    ):
+        problems.append(
+            (
+                "interface.packets.late_cycles",
+                f"({packets.late_cycles}) with latency_cycles ({interface.latency_cycles}) must "
+                f"be shorter than {segment}: a late packet would arrive after its own "
+                "segment has ended",
+            )
+        )
+    cycles = interface_cycles(config)
+    for name in ("lost", "late"):
+        beyond = [k for k in getattr(packets, name) if k >= cycles]
+        if beyond:
+            problems.append(
+                (
+                    f"interface.packets.{name}",
+                    f"packets {beyond} are beyond the run's last cycle ({cycles - 1}; "
+                    f"{cycles} cycles of {1e3 * interface.period:g} ms in task.duration)",
+                )
+            )
     ratio = config.interface.period / config.plant.step
     if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
         problems.append(
@@ -453,4 +764,79 @@ def cross_field_problems(config: ExperimentConfig) -> list[tuple[str, str]]:
     for i, move in enumerate(config.task.moves):
         if move.start + move.duration > config.task.duration:
             problems.append((f"task.moves.{i}", "ends after task.duration"))
+    problems += _section2_problems(config)
+    return problems
+
+
+def _section2_problems(config: ExperimentConfig) -> list[tuple[str, str]]:
+    """Cross-section checks of the §2 features: direct control, impedance, tracking, surface."""
+    problems: list[tuple[str, str]] = []
+    ctrl = config.controller
+    if ctrl.type == "direct":
+        if ctrl.stage != "none":
+            problems.append(
+                (
+                    "controller.stage",
+                    f"stage {ctrl.stage} revises a desired pose (§4); the direct controller "
+                    "computes none (controller.type: direct needs stage none)",
+                )
+            )
+        if ctrl.impedance.enabled:
+            problems.append(
+                (
+                    "controller.impedance.enabled",
+                    "§2.2 adapts the desired pose of the predictive controller; the direct "
+                    "controller computes none (controller.type: direct)",
+                )
+            )
+        direct = ctrl.direct
+        left = 90.0 - math.degrees(math.atan(direct.zero_ratio)) - direct.phase_margin
+        if (direct.kp is None or direct.ki is None) and left <= 0.0:
+            problems.append(
+                (
+                    "controller.direct.phase_margin",
+                    f"({direct.phase_margin:g}°) plus the PI zero's phase "
+                    f"({90.0 - direct.phase_margin - left:.3g}° at zero_ratio "
+                    f"{direct.zero_ratio:g}) leave no phase for the delay: below 90° in total",
+                )
+            )
+    impedance = ctrl.impedance
+    if impedance.enabled:
+        from fcctl.control.impedance import singular_axes
+
+        singular = singular_axes(
+            np.array(impedance.stiffness),
+            np.array(impedance.damping),
+            np.array(impedance.inertia),
+            impedance.horizon_cycles,
+            config.interface.period,
+        )
+        if singular:
+            problems.append(
+                (
+                    "controller.impedance",
+                    "K, D, M make the least-squares problem of eq. (1)-(3) singular: "
+                    + "; ".join(singular),
+                )
+            )
+    tracking = config.tracking
+    if tracking.enabled:
+        ratio = tracking.period / config.plant.step
+        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+            problems.append(
+                (
+                    "tracking.period",
+                    f"must be a whole multiple of plant.step ({config.plant.step} s), got "
+                    f"{tracking.period} s",
+                )
+            )
+    step = config.contact.surface_step
+    if step is not None and config.contact.type not in ("point_surface", "form_fit"):
+        problems.append(
+            (
+                "contact.surface_step",
+                f"a step in the surface needs a point contact (point_surface or form_fit); "
+                f"contact.type is {config.contact.type}",
+            )
+        )
     return problems
