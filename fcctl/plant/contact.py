@@ -10,6 +10,11 @@ limited by what the pressed face can carry. Energies are exposed for the tests.
 
 The per-step work runs on Python floats after one projection into the object frame: at 1 kHz
 numpy's per-call overhead on 3-vectors would dominate.
+
+A surface step (`contact.surface_step`, for contour following) makes the surface a height
+field z = −h(u) along a tangential axis u: the penetration is pen + h(u), and the slope turns
+the normal force into a tangential push −f_n h'(u) on the tool (the gradient of the same
+potential ½ k (pen + h)², so the model stays passive).
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from fcctl.config.models import ContactConfig
+from fcctl.plant.profiles import ConveyorProfile, SurfaceStep
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -38,8 +44,12 @@ class ObjectState:
         self.Rt = self.R.T.copy()
         self.normal = self.R[:, 2].copy()
         self.origin0 = np.array(T_w_o.translation)
-        # Conveyor velocity in object coordinates [m/s].
-        self.cx, self.cy, self.cz = (self.Rt @ np.array(obj.velocity, dtype=float)).tolist()
+        # Conveyor velocity in object coordinates [m/s]: constant, or at full speed of a profile.
+        velocity = obj.velocity if obj.conveyor is None else obj.conveyor.velocity
+        self.cx, self.cy, self.cz = (self.Rt @ np.array(velocity, dtype=float)).tolist()
+        self.profile = None if obj.conveyor is None else ConveyorProfile(obj.conveyor)
+        q = pin.Quaternion(self.R)
+        self.quaternion = np.array([q.x, q.y, q.z, q.w])  # the frame does not turn
         self.stiffness = obj.stiffness
         self.damping = obj.damping
         self.mass = obj.mass
@@ -49,11 +59,19 @@ class ObjectState:
 
     def offset(self) -> tuple[float, float, float]:
         """Origin of the contact frame now, relative to its start, object coordinates [m]."""
-        t = self.time
+        t = self.time if self.profile is None else self.profile.distance(self.time)
         return self.cx * t, self.cy * t, self.cz * t + self.x
 
     def offset_velocity(self) -> tuple[float, float, float]:
-        return self.cx, self.cy, self.cz + self.xd
+        if self.profile is None:
+            return self.cx, self.cy, self.cz + self.xd
+        s = self.profile.speed(self.time)
+        return self.cx * s, self.cy * s, self.cz * s + self.xd
+
+    @property
+    def pose7(self) -> np.ndarray:
+        """Contact frame now, world: (x, y, z, qx, qy, qz, qw)."""
+        return np.concatenate((self.position, self.quaternion))
 
     @property
     def position(self) -> np.ndarray:
@@ -94,6 +112,7 @@ class Contact:
         self.k_tilt = config.tilt_stiffness
         self.c_tilt = config.tilt_damping
         self.face_radius = config.face_radius
+        self.step = None if config.surface_step is None else SurfaceStep(config.surface_step)
         self.anchor = [0.0, 0.0]  # stick point, tangential object coordinates [m]
         self.anchor_torsion = 0.0  # stick angle about the normal [rad]
         self.in_contact = False
@@ -117,6 +136,13 @@ class Contact:
         rx, ry, pen = (obj.Rt @ (tip.translation - obj.origin0)).tolist()
         ox, oy, oz = obj.offset()
         rx, ry, pen = rx - ox, ry - oy, pen - oz
+        slope = 0.0
+        along_x = False
+        step = self.step
+        if step is not None:
+            along_x = step.axis == 0
+            h, slope = step.height_and_slope(rx if along_x else ry)
+            pen += h
         self.penetration = pen
         wall = self.kind == "form_fit" and pen > -self.hole_depth and rx * rx + ry * ry > self.b2
         if pen <= 0.0 and not wall:
@@ -127,11 +153,18 @@ class Contact:
         vx, vy, vz = (obj.Rt @ vel.linear).tolist()
         ux, uy, uz = obj.offset_velocity()
         vx, vy, vz = vx - ux, vy - uy, vz - uz
+        if slope != 0.0:  # rate of the penetration over the sloped surface
+            vz += slope * (vx if along_x else vy)
         fx = fy = fn = 0.0
         if pen > 0.0:
             fn = self.k * pen + self.c * vz
         if fn > 0.0:
             fx, fy = self._friction(rx, ry, vx, vy, fn)
+            if slope != 0.0:  # the sloped surface pushes the tool back along u
+                if along_x:
+                    fx -= fn * slope
+                else:
+                    fy -= fn * slope
             self.in_contact = True
         else:
             fn = 0.0
@@ -199,6 +232,8 @@ class Contact:
         if self.kind == "none":
             return 0.0
         rx, ry, pen = (self.obj.Rt @ (p_tip - self.obj.position)).tolist()
+        if self.step is not None:
+            pen += self.step.height_and_slope(rx if self.step.axis == 0 else ry)[0]
         e = 0.0
         if pen > 0.0:
             e += 0.5 * self.k * pen**2

@@ -1,10 +1,13 @@
-"""The sensor's electronics: what the controller gets of the true deflection every T0."""
+"""What the controller gets of the plant: the force sensor's reading of its deflection every T0,
+and a vision / distance measurement of the object position (§2: delayed, at its own rate)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from fcctl.config.models import SensorConfig
+from fcctl.config.models import SensorConfig, TrackingConfig
 
 
 class SensorReadout:
@@ -40,3 +43,42 @@ class SensorReadout:
         reading[q] = np.round(reading[q] / self.quantum[q]) * self.quantum[q]
         reading[~self.measured] = 0.0
         return reading, saturated
+
+
+@dataclass(frozen=True)
+class ObjectMeasurement:
+    """A vision / distance measurement of the object, as the controller receives it.
+
+    Attributes:
+        time: when it was taken [s] (the controller knows its timestamp).
+        displacement: object displacement since t = 0, world frame [m] (with noise).
+    """
+
+    time: float
+    displacement: np.ndarray
+
+
+class ObjectTracker:
+    """Vision or distance sensor (§2): the object displacement every `period`, `delay` late.
+
+    At controller time t the newest measurement is the one taken at the last multiple of
+    `period` not after t − delay (the first, at t = 0, before that). Its value is the true
+    displacement at that instant plus white noise drawn for the whole run at once.
+    """
+
+    def __init__(
+        self, config: TrackingConfig, step: float, duration: float, rng: np.random.Generator
+    ) -> None:
+        self.period = config.period
+        self.delay = config.delay
+        self.step = step
+        count = int(np.floor(duration / config.period + 1e-9)) + 1
+        self.noise = rng.standard_normal((count, 3)) * config.noise_std
+
+    def read(self, t: float, positions: np.ndarray, origin: np.ndarray) -> ObjectMeasurement:
+        """The newest measurement at time t [s], from the object positions recorded at every
+        plant step up to now (`positions[i]` at i·step, world [m]) and its start `origin`."""
+        j = max(0, int(np.floor((t - self.delay) / self.period + 1e-9)))
+        taken = j * self.period
+        i = min(round(taken / self.step), len(positions) - 1)
+        return ObjectMeasurement(taken, positions[i] - origin + self.noise[j])

@@ -1,0 +1,101 @@
+"""Shapes of the object in time and space: the conveyor's speed profile and a surface step.
+
+Both are evaluated once per plant step on Python floats (numpy's per-call overhead would
+dominate at 1 kHz).
+"""
+
+from __future__ import annotations
+
+from fcctl.config.models import ConveyorConfig, SurfaceStepConfig
+
+
+def _minimum_jerk(s: float) -> float:
+    """0 → 1 on [0, 1], zero velocity and acceleration at both ends."""
+    if s <= 0.0:
+        return 0.0
+    if s >= 1.0:
+        return 1.0
+    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
+
+
+def _minimum_jerk_integral(s: float) -> float:
+    """∫₀ˢ of `_minimum_jerk` (s ≤ 1), continued with slope 1 beyond."""
+    if s <= 0.0:
+        return 0.0
+    if s >= 1.0:
+        return s - 0.5
+    return s**4 * (2.5 + s * (-3.0 + s))
+
+
+class ConveyorProfile:
+    """Speed fraction σ(t) ∈ [0, 1] of a conveyor and the distance ∫σ dt [s] it has covered;
+    the object moves by `velocity` × distance.
+
+    constant: one minimum-jerk ramp up at `start`, then full speed. stop_and_go: cycles of
+    ramp up, cruise, ramp down (each ramp `ramp_duration`, together `run_duration`) and a
+    stand-still of `stop_duration`.
+    """
+
+    def __init__(self, config: ConveyorConfig) -> None:
+        self.start = config.start
+        self.ramp = config.ramp_duration
+        self.stop_and_go = config.profile == "stop_and_go"
+        self.run = config.run_duration
+        self.cycle = config.run_duration + config.stop_duration
+        self.per_cycle = config.run_duration - config.ramp_duration  # distance of one run
+
+    def speed(self, t: float) -> float:
+        """σ(t), the fraction of full speed [-]."""
+        tau = t - self.start
+        if tau <= 0.0:
+            return 0.0
+        r = self.ramp
+        if not self.stop_and_go:
+            return 1.0 if r == 0.0 or tau >= r else _minimum_jerk(tau / r)
+        tau %= self.cycle
+        if tau >= self.run:
+            return 0.0
+        if r > 0.0 and tau < r:
+            return _minimum_jerk(tau / r)
+        if r > 0.0 and tau > self.run - r:
+            return _minimum_jerk((self.run - tau) / r)
+        return 1.0
+
+    def distance(self, t: float) -> float:
+        """∫₀ᵗ σ dt [s]."""
+        tau = t - self.start
+        if tau <= 0.0:
+            return 0.0
+        r = self.ramp
+        if not self.stop_and_go:
+            return tau - 0.5 * r if r == 0.0 or tau >= r else r * _minimum_jerk_integral(tau / r)
+        cycles, tau = divmod(tau, self.cycle)
+        covered = cycles * self.per_cycle
+        if tau >= self.run:
+            return covered + self.per_cycle
+        if r > 0.0 and tau < r:
+            return covered + r * _minimum_jerk_integral(tau / r)
+        if r > 0.0 and tau > self.run - r:  # the slow-down mirrors the speed-up
+            return covered + self.per_cycle - r * _minimum_jerk_integral((self.run - tau) / r)
+        return covered + 0.5 * r + (tau - r)
+
+
+class SurfaceStep:
+    """Height h(u) of the surface toward the tool along a tangential object axis u, and its
+    slope: 0 before `position`, `height` after `position + width`, a cubic (C¹) edge between.
+    """
+
+    def __init__(self, config: SurfaceStepConfig) -> None:
+        self.height = config.height
+        self.start = config.position
+        self.width = config.width
+        self.axis = 0 if config.axis == "x" else 1
+
+    def height_and_slope(self, u: float) -> tuple[float, float]:
+        """h(u) [m] and dh/du [-]."""
+        s = (u - self.start) / self.width
+        if s <= 0.0:
+            return 0.0, 0.0
+        if s >= 1.0:
+            return self.height, 0.0
+        return self.height * s * s * (3.0 - 2.0 * s), self.height * 6.0 * s * (1.0 - s) / self.width
