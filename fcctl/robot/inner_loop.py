@@ -5,6 +5,10 @@ turns their tcp poses into joint targets with inverse kinematics, interpolates t
 servo period with cubic Hermite polynomials, and closes a joint PD loop with RNEA
 feed-forward of its nominal model (arm + rigid payload) and, optionally, the contact force
 feed-forward τcd = Jᵀ fd of §2.1.
+
+A packet that is lost never arrives and one that is late arrives after the others: the robot
+goes on with the newest segment it has (each plan starts from the current command, so the
+command stays C¹ whatever arrives), and drops a late segment that is older than that one.
 """
 
 from __future__ import annotations
@@ -139,6 +143,11 @@ class InnerLoop:
         self.t0 = 0.0
         self.tau_contact = np.zeros(len(q0))
         self.starved_ticks = 0  # ticks with no knot left in the active segment
+        self.starved = False  # the last tick was one of them
+        self.sent_packets = 0
+        self.lost_packets = 0
+        self.late_packets = 0
+        self.stale_packets = 0  # late ones dropped: a newer segment had arrived before them
         # The servo steps of one interface period, planned at each tick: command rows
         # (q, q̇, q̈) at s = 0, h, ..., T0 and the feed-forward torque of each step.
         self.step = config.plant.step
@@ -158,15 +167,27 @@ class InnerLoop:
         self.feedforward = np.zeros((self.steps_per_tick, len(q0)))
         self.command_torque = np.zeros((self.steps_per_tick, len(q0)))
 
-    def send(self, segment: Segment) -> None:
-        """The controller hands over a segment; it arrives after the interface latency."""
-        self.pending.append((segment.sent_at + self.latency, segment))
+    def send(self, segment: Segment, delay_cycles: int | None = 0) -> None:
+        """The controller hands over a segment; it arrives after the interface latency and
+        `delay_cycles` more periods (a late packet), or never (None: lost)."""
+        self.sent_packets += 1
+        if delay_cycles is None:
+            self.lost_packets += 1
+            return
+        if delay_cycles:
+            self.late_packets += 1
+        arrival = segment.sent_at + self.latency + delay_cycles * self.period
+        self.pending.append((arrival, segment))
 
     def tick(self, t: float, q: np.ndarray) -> None:
         """Interface instant t: take the newest arrived segment and plan [t, t + T0]."""
         eps = 1e-9
-        while self.pending and self.pending[0][0] <= t + eps:
-            self.active = self.pending.popleft()[1]
+        pending = self.pending
+        if self.late_packets == 0:  # arrivals in the order of sending
+            while pending and pending[0][0] <= t + eps:
+                self.active = pending.popleft()[1]
+        elif pending:
+            self._receive(t + eps)
         q_now, v_now, _ = self.command(t)
         target, v_target = self._target(t + self.period, q_now)
         T = self.period
@@ -194,15 +215,36 @@ class InnerLoop:
         self.feedforward = ff_start + self._ramp * (ff_end - ff_start) + self.tau_contact
         self.command_torque = self.servo.command_torque(self.plan[:-1], self.feedforward)
 
+    def _receive(self, until: float) -> None:
+        """Take the newest of the segments arrived by `until`; the others are stale."""
+        arrived = [segment for arrival, segment in self.pending if arrival <= until]
+        if not arrived:
+            return
+        self.pending = deque(item for item in self.pending if item[0] > until)
+        newest = max(arrived, key=lambda segment: segment.sent_at)
+        if self.active is None or newest.sent_at > self.active.sent_at:
+            self.active = newest
+            self.stale_packets += len(arrived) - 1
+        else:
+            self.stale_packets += len(arrived)
+
+    @property
+    def segment_age(self) -> float:
+        """Now minus the time the active segment was computed, at the last tick [s]; −1 if
+        there is none yet."""
+        return -1.0 if self.active is None else self.t0 - self.active.sent_at
+
     def _target(self, t_knot: float, q_now: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Joint target and velocity at the knot of time t_knot (the robot's own IK)."""
         seg = self.active
+        self.starved = False
         if seg is None:
             return self.q_last_target, np.zeros_like(q_now)
         poses = seg.poses
         i = int(np.searchsorted(seg.knot_times, t_knot - 1e-9))
         if i >= len(poses):
             self.starved_ticks += 1  # the robot keeps the end of the last segment
+            self.starved = True
             i = len(poses) - 1
         q_i = self._ik(poses[i])
         v_i = np.zeros_like(q_now)
