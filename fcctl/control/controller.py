@@ -6,12 +6,20 @@ predictive trajectory segment to the robot (§2). Its model of the robot has its
 `pin.Data` (inside `ArmKinematics`).
 
 Cycle: tare → x_a from forward kinematics → object pose (10)-(13) → desired offset (5)-(6)
-→ desired pose (7)-(9) → [§4 detection and compensation] → smoothing → segment.
+→ desired pose (7)-(9) → [§4 detection and compensation] → smoothing → [§2.2 impedance]
+→ segment.
+
+A stationary reference (the paper's experiments) keeps the desired pose: the smoothed pose
+and its own future are the segment. A moving reference (a tracked object, §2, or a
+programmed move in contact, contour following) is extrapolated over the segment, and so is
+the deviation x_d − x_r of the desired pose from it, "preferably" as §2 says: the smoothing
+then acts on the deviation, the reference carries the motion. `controller.type: direct` is
+the baseline instead: the force error turns into motion increments (fcctl.control.direct).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,8 +40,12 @@ from fcctl.control.desired_pose import (
     tcp_displacement,
 )
 from fcctl.control.detection import Detection, PointSurfaceDetector, torque_noise
+from fcctl.control.direct import DirectLaw, tool_natural_frequency, tune
+from fcctl.control.impedance import ImpedanceAdaptation
+from fcctl.control.reference import MovingReference, ObjectEstimate, deviation, displaced
 from fcctl.experiment.record import PHASE_APPROACH, PHASE_CONTACT, PHASE_FREE, PHASE_TARE
 from fcctl.experiment.task import Reference
+from fcctl.plant.measurement import ObjectMeasurement
 from fcctl.robot.arm import ArmKinematics, MountGeometry
 from fcctl.robot.inner_loop import LazyKnots, Segment
 from fcctl.spatial import deflection_to_se3, skew, tcp_compliance, wrench_transform
@@ -53,6 +65,9 @@ class CycleOutput:
     measured_rotation_tcp: np.ndarray
     detection: Detection | None
     segment: Segment
+    nominal_wrench_tcp: np.ndarray | None = None  # §2.2: f_d before the adaptation
+    explicit_modification: np.ndarray | None = None  # §2.2: ʳx_e(k)
+    modification: np.ndarray | None = None  # §2.2: ʳx_d(k)
 
 
 class ForceController:
@@ -124,11 +139,50 @@ class ForceController:
         self._tare_n = 0
         self.tare = np.zeros(6)
         self.R_w_s_tare = np.eye(3)
+        # §2: direct control, a moving reference, impedance.
+        self.direct = (
+            DirectLaw(
+                tune(
+                    config,
+                    self.C,
+                    tool_natural_frequency(mount.tool_inertia.matrix(), self.K_s),
+                )
+            )
+            if ctrl.type == "direct"
+            else None
+        )
+        self.direct_axes = [i for i, a in enumerate("xyz") if a in ctrl.direct.axes]
+        self.knot_delay = config.interface.latency_cycles + 1  # direct: target after arrival
+        self.direct_increment = ctrl.direct.execution == "increment"
+        self.extrapolate = ctrl.extrapolation == "deviation"
+        self.tracking = (
+            ObjectEstimate(config.tracking, self.extrapolate) if config.tracking.enabled else None
+        )
+        imp = ctrl.impedance
+        self.impedance = (
+            ImpedanceAdaptation(
+                np.array(imp.stiffness),
+                np.array(imp.damping),
+                np.array(imp.inertia),
+                imp.horizon_cycles,
+                self.period,
+            )
+            if imp.enabled
+            else None
+        )
+        self.impedance_horizon = imp.horizon_cycles
+        self.K_tcp = np.linalg.inv(self.C)  # §2.2: f_d from ʳx_d with the assumed stiffness
+        moves_in_contact = any(m.start + m.duration > reference.start for m in config.task.moves)
+        self.moving_reference = (
+            self.tracking is not None or moves_in_contact or self.impedance is not None
+        )
         # Explicit state.
         self.phase = PHASE_TARE
         self.contact_time: float | None = None
         self.T_w_r_contact: pin.SE3 | None = None
         self.T_w_d: pin.SE3 | None = None
+        self.deviation: np.ndarray | None = None  # moving reference: smoothed ʳx (p, φ)
+        self.modification = np.zeros(6)  # §2.2: ʳx_d(k−1), the past value of (1)-(3)
 
     # -- pieces of the cycle ------------------------------------------------------------
     def gravity_deflection(self, R_w_s: np.ndarray) -> np.ndarray:
@@ -219,12 +273,103 @@ class ForceController:
             )  # (29)
         return T_w_d
 
+    def moving_reference_now(self, t: float) -> MovingReference:
+        """x_r as known in this cycle: the path (approach held from contact on), moved with
+        the object displacement estimated now and, with extrapolation, its velocity."""
+        if self.tracking is None:
+            shift, velocity = np.zeros(3), np.zeros(3)
+        else:
+            shift, velocity = self.tracking.displacement(t), self.tracking.rate.copy()
+        return MovingReference(self.reference, self.contact_time, shift, velocity, t)
+
+    def moving_contact(
+        self,
+        t: float,
+        frame: MovingReference,
+        T_w_r: pin.SE3,
+        raw: pin.SE3,
+        w_d: np.ndarray,
+        T_w_a: pin.SE3,
+        compensated: Callable[[pin.SE3], pin.SE3],
+    ) -> tuple[pin.SE3, Sequence[pin.SE3], np.ndarray, np.ndarray | None, np.ndarray | None]:
+        """Desired pose and segment against a moving reference (§2, §2.2).
+
+        The smoothing acts on the deviation ʳx of the desired pose from the reference; the
+        compensation (28)-(30) revises it as it revises the pose of a stationary reference.
+        The explicit modification ʳx_e(k+i) is the smoothed deviation and its own future;
+        with impedance, (1)-(3) turn it into ʳx_d(k..k+n) and f_d. The segment's knots are
+        the reference at their time (extrapolated; held without extrapolation) displaced by
+        the future modification.
+
+        Returns:
+            desired pose, segment knots, desired wrench (tcp), ʳx_e(k) and ʳx_d(k) (None
+            without impedance).
+        """
+        previous = self.deviation if self.deviation is not None else np.zeros(6)
+        smoothed = previous + self.gain * (deviation(T_w_r, raw) - previous)
+        explicit = deviation(T_w_r, compensated(displaced(T_w_r, smoothed)))
+        target = deviation(T_w_r, compensated(raw))
+        self.deviation = explicit
+        period, keep = self.period, self.keep
+        if self.impedance is not None:
+            share = 1.0 - keep ** np.arange(self.impedance_horizon + 1)
+            future = explicit[:, None] + share[None, :] * (target - explicit)[:, None]
+            plan = self.impedance.solve(future, self.modification)
+            now = plan[:, 0].copy()
+            self.modification = now
+            R_ra = T_w_r.rotation.T @ T_w_a.rotation  # reference → tcp axes (≈ I in contact)
+            change = plan[:, 0] - explicit
+            w_d = w_d + self.K_tcp @ np.concatenate((R_ra.T @ change[:3], R_ra.T @ change[3:]))
+            last = self.impedance_horizon
+
+            def modification(i: int) -> np.ndarray:
+                return np.asarray(plan[:, min(i, last)])
+        else:
+            now = explicit
+
+            def modification(i: int) -> np.ndarray:
+                return np.asarray(explicit + (1.0 - keep**i) * (target - explicit))
+
+        if self.extrapolate:
+            knots = LazyKnots(
+                self.horizon,
+                lambda i: displaced(frame.pose(t + (i + 1) * period), modification(i + 1)),
+            )
+        else:  # the desired pose held over the segment (§2: as for a stationary object)
+            knots = LazyKnots(self.horizon, lambda i: displaced(T_w_r, modification(i + 1)))
+        explicit_out = explicit if self.impedance is not None else None
+        now_out = now if self.impedance is not None else None
+        return displaced(T_w_r, now), knots, w_d, explicit_out, now_out
+
+    def direct_contact(
+        self, t: float, T_w_r: pin.SE3, T_w_a: pin.SE3, wrench_tcp: np.ndarray, w_d: np.ndarray
+    ) -> pin.SE3:
+        """Direct control: the next commanded pose, x_r displaced by the integrated
+        increments along the controlled tcp axes (the others hold the reference)."""
+        assert self.direct is not None
+        error = np.zeros(3)
+        axes = self.direct_axes
+        error[axes] = (w_d[:3] - wrench_tcp[:3])[axes]
+        offset_tcp = self.direct.step(error)
+        R_ra = T_w_r.rotation.T @ T_w_a.rotation
+        return pin.SE3(T_w_r.rotation, T_w_r.translation + T_w_r.rotation @ (R_ra @ offset_tcp))
+
     # -- the cycle -------------------------------------------------------------------------
-    def cycle(self, t: float, reading: np.ndarray, q_measured: np.ndarray) -> CycleOutput:
-        """One interface cycle at time t [s] with the sampled deflection and joint positions."""
+    def cycle(
+        self,
+        t: float,
+        reading: np.ndarray,
+        q_measured: np.ndarray,
+        measurement: ObjectMeasurement | None = None,
+    ) -> CycleOutput:
+        """One interface cycle at time t [s] with the sampled deflection and joint positions,
+        and the newest object measurement (tracking)."""
         T_w_a = self.kin.tcp_pose(q_measured)
         R_w_s = T_w_a.rotation @ self.T_a_s.rotation
-        T_w_r = self.reference.pose(t)
+        if self.tracking is not None and measurement is not None:
+            self.tracking.update(measurement)
+        frame = self.moving_reference_now(t) if self.moving_reference else None
+        T_w_r = self.reference.pose(t) if frame is None else frame.pose(t)
         if self.phase == PHASE_TARE:
             self._tare_sum += reading
             self._tare_n += 1
@@ -247,9 +392,30 @@ class ForceController:
             self.phase = PHASE_CONTACT
             self.contact_time = t
             self.T_w_r_contact = T_w_r
-        if self.phase == PHASE_CONTACT:
+            if frame is not None:  # from now on the approach is held
+                frame = self.moving_reference_now(t)
+        nominal = explicit_out = modification_out = None
+        knot_times = t + self.period * np.arange(1, self.horizon + 1)
+        if self.phase == PHASE_CONTACT and self.direct is not None:
+            w_d = self.desired_wrench(t)
+            if frame is not None:
+                T_w_r = frame.pose(t)
+            else:
+                assert self.T_w_r_contact is not None
+                T_w_r = self.T_w_r_contact
+            T_w_d = self.direct_contact(t, T_w_r, T_w_a, wrench_tcp, w_d)
+            # The target one period after it arrives: no prediction. With `increment`, a
+            # second knot one more increment on gives the interpolator the increment's rate.
+            knots: Sequence[pin.SE3] = [T_w_d]
+            knot_times = np.array([t + self.knot_delay * self.period])
+            previous = self.T_w_d if self.T_w_d is not None else T_w_r
+            if self.direct_increment:
+                knots = [T_w_d, T_w_d * (previous.inverse() * T_w_d)]
+                knot_times = t + self.period * np.array([self.knot_delay, self.knot_delay + 1])
+        elif self.phase == PHASE_CONTACT:
             assert self.T_w_r_contact is not None
-            T_w_r = self.T_w_r_contact  # the programmed pose stays where contact was made
+            # The programmed pose stays where contact was made, or moves (frame).
+            T_w_r = self.T_w_r_contact if frame is None else frame.pose(t)
             w_d = self.desired_wrench(t)
             T_w_o = object_pose(T_w_a, T_s_sp, self.T_s_a)  # (10)-(11)
             T_o_d = desired_offset(self.C, w_d)  # (5)-(6)
@@ -267,21 +433,34 @@ class ForceController:
             # its deviation from the reference each cycle. Applied to the raw pose instead,
             # (29) would multiply a raw deviation of a fraction of a millimetre by s/x1 with
             # x1 = 20 µm, a gain that makes the loop oscillate at the Nyquist frequency.
-            previous = self.T_w_d if self.T_w_d is not None else T_w_r
-            smoothed = previous * pin.exp6(self.gain * pin.log6(previous.inverse() * raw).vector)
-            T_w_d = compensated(smoothed)
-            knots = self.predicted_segment(T_w_d, compensated(raw))
+            if frame is None:
+                previous = self.T_w_d if self.T_w_d is not None else T_w_r
+                smoothed = previous * pin.exp6(
+                    self.gain * pin.log6(previous.inverse() * raw).vector
+                )
+                T_w_d = compensated(smoothed)
+                knots = self.predicted_segment(T_w_d, compensated(raw))
+            else:
+                nominal = w_d
+                T_w_d, knots, w_d, explicit_out, modification_out = self.moving_contact(
+                    t, frame, T_w_r, raw, w_d, T_w_a, compensated
+                )
         else:
             w_d = np.zeros(6)
             T_w_d = T_w_r
             # The programmed path is known ahead: the segment predicts it (§2).
-            reference, period = self.reference, self.period
-            knots = LazyKnots(self.horizon, lambda i: reference.pose(t + (i + 1) * period))
+            period = self.period
+            if frame is None:
+                reference = self.reference
+                knots = LazyKnots(self.horizon, lambda i: reference.pose(t + (i + 1) * period))
+            else:
+                path = frame if self.extrapolate else self.path_with_held_object(frame)
+                knots = LazyKnots(self.horizon, lambda i: path.pose(t + (i + 1) * period))
         self.T_w_d = T_w_d
         R_w_a = T_w_a.rotation
         segment = Segment(
             sent_at=t,
-            knot_times=t + self.period * np.arange(1, self.horizon + 1),
+            knot_times=knot_times,
             poses=knots,
             wrench_world=np.concatenate((R_w_a @ w_d[:3], R_w_a @ w_d[3:])),
         )
@@ -296,4 +475,15 @@ class ForceController:
             measured_rotation_tcp=np.asarray(rotation_tcp),
             detection=detection,
             segment=segment,
+            nominal_wrench_tcp=nominal if self.impedance is not None else None,
+            explicit_modification=explicit_out,
+            modification=modification_out,
+        )
+
+    @staticmethod
+    def path_with_held_object(frame: MovingReference) -> MovingReference:
+        """The programmed path ahead with the object where it was measured last (no
+        extrapolation of its motion)."""
+        return MovingReference(
+            frame.reference, frame.approach_until, frame.displacement, np.zeros(3), frame.at
         )

@@ -54,9 +54,15 @@ class Reference:
         u = (t - self.start) / ACCELERATION_TIME
         return float(min(self.speed * ACCELERATION_TIME * minimum_jerk_integral(u), self.travel))
 
-    def pose(self, t: float) -> pin.SE3:
-        """Programmed tcp pose ʷT_r at time t [s]."""
-        z = self.approach_offset(t) - self.distance
+    def pose(self, t: float, approach_until: float | None = None) -> pin.SE3:
+        """Programmed tcp pose ʷT_r at time t [s].
+
+        Args:
+            approach_until: the approach stops here (at contact) while the free-space moves
+                go on (contour following); None: the whole path.
+        """
+        z = self.approach_offset(t if approach_until is None else min(t, approach_until))
+        z -= self.distance
         T = self.T_w_goal * pin.SE3(np.eye(3), np.array([0.0, 0.0, z]))
         for start, duration, displacement in self.moves:
             s = minimum_jerk((t - start) / duration)

@@ -1,0 +1,98 @@
+"""The reference pose x_r of a moving object, as the controller knows it (§2).
+
+With a vision or distance measurement of the object (a car body on a conveyor), the
+programmed path moves with the measured object displacement. The controller receives each
+measurement late (its age is known from its timestamp) and, with extrapolation, carries it
+forward with a velocity estimate: to the present, and over the predictive segment.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from fcctl.config.models import TrackingConfig
+from fcctl.experiment.task import Reference
+from fcctl.plant.measurement import ObjectMeasurement
+
+
+class ObjectEstimate:
+    """Object displacement and velocity from the measurements (world frame).
+
+    The velocity is the difference of consecutive measurements over their time step,
+    low-passed with `velocity_time_constant`. With `extrapolate`, the displacement at time t
+    is the newest measurement plus the velocity times its age; without, the newest
+    measurement as it is.
+    """
+
+    def __init__(self, config: TrackingConfig, extrapolate: bool) -> None:
+        self.time_constant = config.velocity_time_constant
+        self.extrapolate = extrapolate
+        self.time: float | None = None  # when the newest measurement was taken [s]
+        self.measured = np.zeros(3)
+        self.velocity = np.zeros(3)
+
+    def update(self, measurement: ObjectMeasurement) -> None:
+        """Take a measurement (repeated ones, with the same timestamp, change nothing)."""
+        if self.time is None:
+            self.time, self.measured = measurement.time, measurement.displacement.copy()
+            return
+        dt = measurement.time - self.time
+        if dt <= 0.0:
+            return
+        raw = (measurement.displacement - self.measured) / dt
+        self.velocity += (1.0 - math.exp(-dt / self.time_constant)) * (raw - self.velocity)
+        self.time, self.measured = measurement.time, measurement.displacement.copy()
+
+    @property
+    def rate(self) -> np.ndarray:
+        """The velocity the estimate extrapolates with: zero without extrapolation [m/s]."""
+        return self.velocity if self.extrapolate else np.zeros(3)
+
+    def displacement(self, t: float) -> np.ndarray:
+        """Estimated displacement at time t [m]."""
+        if self.time is None:
+            return np.zeros(3)
+        return np.asarray(self.measured + self.rate * (t - self.time))
+
+    def age(self, t: float) -> float:
+        """Age of the newest measurement at time t [s] (0 before the first)."""
+        return 0.0 if self.time is None else t - self.time
+
+
+@dataclass(frozen=True)
+class MovingReference:
+    """x_r(t) as known in one cycle: the programmed path, its approach held from contact on,
+    moved by the object displacement estimated then (extrapolated with `velocity`).
+
+    Immutable: a segment computes its knots from it after the controller has moved on.
+    """
+
+    reference: Reference
+    approach_until: float | None
+    displacement: np.ndarray  # at time `at`, world [m]
+    velocity: np.ndarray  # world [m/s]
+    at: float
+
+    def pose(self, t: float) -> pin.SE3:
+        """ʷT_r at time t [s]."""
+        T = self.reference.pose(t, approach_until=self.approach_until)
+        shift = self.displacement + self.velocity * (t - self.at)
+        return pin.SE3(T.rotation, T.translation + shift)
+
+
+def deviation(T_w_r: pin.SE3, T_w_d: pin.SE3) -> np.ndarray:
+    """ʳx: the pose T_w_d relative to T_w_r, reference frame: (p [m], log₃ R [rad])."""
+    R_r = T_w_r.rotation
+    return np.concatenate(
+        (R_r.T @ (T_w_d.translation - T_w_r.translation), pin.log3(R_r.T @ T_w_d.rotation))
+    )
+
+
+def displaced(T_w_r: pin.SE3, modification: np.ndarray) -> pin.SE3:
+    """The pose with deviation `modification` (p, φ) from T_w_r (inverse of `deviation`)."""
+    R_r = T_w_r.rotation
+    return pin.SE3(R_r @ pin.exp3(modification[3:]), T_w_r.translation + R_r @ modification[:3])
