@@ -19,6 +19,9 @@ from fcctl.experiment.record import PHASE_CONTACT, StageRecord
 SETTLE_TIME = 1.0
 #: The steady-state window at the end of the run [s] (the paper's figures: last 2 s).
 FINAL_WINDOW = 2.0
+#: Settling: the force (averaged over SETTLE_AVERAGE) stays within this share of the desired.
+SETTLE_BAND = 0.05
+SETTLE_AVERAGE = 0.010  # s: one 10 ms interface period whatever T0 is, for comparisons
 
 
 def pose_deviation(reference: np.ndarray, poses: np.ndarray) -> np.ndarray:
@@ -105,6 +108,7 @@ def stage_metrics(
         result["real_beta_error_mrad_end"] = 1e3 * float(real[1, 4] - real[0, 4])
     result["measured_rotation_beta_mrad_end"] = 1e3 * float(record.measured_rotation_tcp[-1, 1])
     if contact_time is None:
+        result.update(_path_metrics(record, config, float("inf")))
         return result
     hold_start = contact_time + ctrl.force_ramp_time + SETTLE_TIME
     x_drift, x_rate = _drift(t_c, desired_dev[:, 0], hold_start)
@@ -154,4 +158,130 @@ def stage_metrics(
                 ),
             }
         )
+        result.update(_transient_metrics(record, config, force, contact_time, desired_normal))
+    result.update(_path_metrics(record, config, hold_start))
+    result.update(_section2_metrics(record, config, hold_start))
     return result
+
+
+def _transient_metrics(
+    record: StageRecord,
+    config: ExperimentConfig,
+    force: np.ndarray,
+    contact_time: float,
+    desired_normal: float,
+) -> dict[str, Any]:
+    """Force after contact against the desired one: settling, error with the ramp, worst error.
+
+    settling_time_s: from contact until the force, averaged over 10 ms, stays within ±5 % of
+    the desired force to the end (None if it does not). force_error_rms_contact_N: RMS of
+    f − f_d(t) from contact to the end, f_d(t) the configured force with its ramp (the
+    nominal: the same for every controller and for the §2.2 adaptation).
+    """
+    t_p = record.plant_time
+    step = config.plant.step
+    ramp = config.controller.force_ramp_time
+    after = t_p >= contact_time - 0.5 * step
+    window = max(1, round(SETTLE_AVERAGE / step))
+    kernel = np.ones(window) / window
+    smooth = np.convolve(force, kernel, mode="full")[: len(force)]  # trailing average
+    outside = np.flatnonzero(after & (np.abs(smooth / desired_normal - 1.0) > SETTLE_BAND))
+    settled: float | None
+    if len(outside) == 0:
+        settled = 0.0
+    elif outside[-1] == len(force) - 1:
+        settled = None
+    else:
+        settled = float(t_p[outside[-1] + 1] - contact_time)
+    share = 1.0 if ramp == 0.0 else np.clip((t_p - contact_time) / ramp, 0.0, 1.0)
+    nominal = desired_normal * share
+    error = force[after] - np.broadcast_to(nominal, force.shape)[after]
+    hold = t_p >= contact_time + ramp + SETTLE_TIME
+    return {
+        "settling_time_s": settled,
+        "force_error_rms_contact_N": float(np.sqrt(np.mean(error**2))) if len(error) else None,
+        "force_error_max_N": (
+            float(np.abs(force[hold] - desired_normal).max()) if np.any(hold) else None
+        ),
+    }
+
+
+def _path_metrics(
+    record: StageRecord, config: ExperimentConfig, hold_start: float
+) -> dict[str, Any]:
+    """Where the robot is against where it was told to be and against the programmed path.
+
+    pose_error_final_mm: x_a − x_d along the reference z (the pressing direction), mean over
+    the final window; pose_error_final_norm_mm: its translation's length. §2.1: a contact
+    force bends a servo of finite stiffness by this much. path_deviation_*: x_a − x_r along
+    the reference z over the hold window, RMS and largest (§2.2: the path given up for the
+    force).
+    """
+    t_c = record.controller_time
+    final = t_c >= t_c[-1] - FINAL_WINDOW + 0.5 * config.interface.period
+    out: dict[str, Any] = {}
+    if np.any(final):
+        error = pose_deviation(record.desired_pose[final], record.actual_pose[final])
+        R = _reference_rotations(record.desired_pose[final], record.reference_pose[final])
+        in_reference = np.einsum("nij,nj->ni", R, error[:, :3])
+        out["pose_error_final_mm"] = 1e3 * float(in_reference[:, 2].mean())
+        out["pose_error_final_norm_mm"] = 1e3 * float(np.linalg.norm(in_reference.mean(axis=0)))
+    hold = t_c >= hold_start
+    if np.any(hold):
+        path = pose_deviation(record.reference_pose[hold], record.actual_pose[hold])[:, 2]
+        out["path_deviation_rms_mm"] = 1e3 * float(np.sqrt(np.mean(path**2)))
+        out["path_deviation_max_mm"] = 1e3 * float(np.abs(path).max())
+    return out
+
+
+def _reference_rotations(desired: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """ʳR_d per row: turns a vector in the desired frame into the reference frame."""
+    out = np.zeros((len(desired), 3, 3))
+    for k, (d, r) in enumerate(zip(desired, reference, strict=True)):
+        R_d = pin.Quaternion(d[6], d[3], d[4], d[5]).toRotationMatrix()
+        R_r = pin.Quaternion(r[6], r[3], r[4], r[5]).toRotationMatrix()
+        out[k] = R_r.T @ R_d
+    return out
+
+
+def _section2_metrics(
+    record: StageRecord, config: ExperimentConfig, hold_start: float
+) -> dict[str, Any]:
+    """Metrics of the recorded §2 groups (interface, object and tracking, impedance)."""
+    out: dict[str, Any] = {}
+    t_c = record.controller_time
+    if record.has("interface") and len(t_c):
+        ages = record.segment_age[record.segment_age >= 0.0]
+        out["segment_age_max_s"] = float(ages.max()) if len(ages) else None
+    if record.has("object") and len(record.plant_time):
+        travel = record.object_pose[:, :3] - record.object_pose[0, :3]
+        out["object_travel_mm"] = 1e3 * float(np.linalg.norm(travel[-1]))
+        hold = record.plant_time >= hold_start
+        if np.any(hold):
+            slip = _tool_on_object(record)[hold]
+            out["tool_slip_mm"] = 1e3 * float(np.linalg.norm(slip - slip[0], axis=1).max())
+    if record.has("tracking") and len(t_c):
+        ratio = round(config.interface.period / config.plant.step)
+        true = record.object_pose[::ratio][: len(t_c), :3] - record.object_pose[0, :3]
+        error = np.linalg.norm(record.object_estimate - true, axis=1)
+        out["tracking_error_rms_mm"] = 1e3 * float(np.sqrt(np.mean(error**2)))
+        out["measurement_age_max_s"] = float(record.object_measurement_age.max())
+    if record.has("impedance") and len(t_c):
+        final = t_c >= t_c[-1] - FINAL_WINDOW + 0.5 * config.interface.period
+        nominal = record.nominal_wrench_tcp[final, 2].mean()
+        adapted = record.desired_wrench_tcp[final, 2].mean()
+        out["impedance_desired_force_final_N"] = float(adapted)
+        out["impedance_force_bias"] = float(adapted / nominal - 1.0) if nominal else None
+        out["impedance_modification_z_final_mm"] = 1e3 * float(
+            record.impedance_modification[final, 2].mean()
+        )
+    return out
+
+
+def _tool_on_object(record: StageRecord) -> np.ndarray:
+    """The real tcp in the object's tangential plane (x, y of the contact frame) [m]."""
+    out = np.zeros((len(record.plant_time), 2))
+    for k, (tip, obj) in enumerate(zip(record.tcp_pose, record.object_pose, strict=True)):
+        R = pin.Quaternion(obj[6], obj[3], obj[4], obj[5]).toRotationMatrix()
+        out[k] = (R.T @ (tip[:3] - obj[:3]))[:2]
+    return out

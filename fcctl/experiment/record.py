@@ -6,6 +6,10 @@ frame unless the name says otherwise; wrenches are (fx, fy, fz, mx, my, mz).
 
 Controller-rate arrays have `n_c` rows (one per interface cycle T0), plant-rate arrays `n_p`
 rows (one per plant step, state at the beginning of the step).
+
+The §2 groups (`OPTIONAL_GROUPS`: interface, object, tracking, impedance, feedforward) are
+recorded only when their feature is configured (`record_groups`); otherwise their arrays have
+no rows, and the log has no topic for them.
 """
 
 from __future__ import annotations
@@ -59,6 +63,23 @@ class StageRecord:
         contact_wrench_tcp: true contact wrench on the tool at the tcp, tcp frame.
         deflection: true sensor deflection (x, y, z, α, β, γ) [m, rad], sensor frame.
         joint_position, joint_velocity, joint_effort: (n_p, n_joints) [rad, rad/s, N m].
+
+    Optional groups (no rows unless recorded; see `OPTIONAL_GROUPS`):
+        interface (controller rate): packet_status, uint8 PACKET_* of the segment sent in
+            the cycle (0 on time, 1 lost, 2 late); segment_age, now minus the time the
+            segment the robot executes was computed [s] (−1: none yet); starved, bool, the
+            robot ran past the end of its segment and holds its last knot.
+        object (plant rate): object_pose, the object's contact frame (ground truth).
+        tracking (controller rate): object_measured, the newest object measurement the
+            controller has, displacement since t = 0, world [m]; object_measurement_age [s];
+            object_estimate and object_velocity_estimate, the controller's estimate of the
+            displacement now [m] and of its velocity [m/s], world.
+        impedance (controller rate): explicit_modification ʳx_e and impedance_modification
+            ʳx_d (§2.2), reference frame (x, y, z [m], α, β, γ [rad]); nominal_wrench_tcp,
+            the desired wrench before the adaptation (desired_wrench_tcp is after it).
+        feedforward (controller rate): feedforward_wrench, fd of the segment the robot
+            executes, world-aligned at the tcp [N, N m]; feedforward_torque, τcd = Jᵀ fd per
+            joint [N m] (§2.1).
     """
 
     stage: str
@@ -90,12 +111,36 @@ class StageRecord:
     joint_position: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
     joint_velocity: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
     joint_effort: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
+    packet_status: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.uint8))
+    segment_age: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    starved: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    object_pose: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
+    object_measured: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    object_measurement_age: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    object_estimate: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    object_velocity_estimate: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    explicit_modification: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
+    impedance_modification: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
+    nominal_wrench_tcp: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
+    feedforward_wrench: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
+    feedforward_torque: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
 
     @classmethod
-    def allocate(cls, stage: str, joint_names: tuple[str, ...], n_c: int, n_p: int) -> StageRecord:
-        """Preallocated buffers, filled in place by the run loop."""
+    def allocate(
+        cls,
+        stage: str,
+        joint_names: tuple[str, ...],
+        n_c: int,
+        n_p: int,
+        groups: frozenset[str] = frozenset(),
+    ) -> StageRecord:
+        """Preallocated buffers, filled in place by the run loop; the optional `groups`
+        (names of `OPTIONAL_GROUPS`) with rows, the others empty."""
         n_j = len(joint_names)
-        return cls(
+        unknown = set(groups) - set(OPTIONAL_GROUPS)
+        if unknown:
+            raise ValueError(f"unknown record groups {sorted(unknown)}")
+        record = cls(
             stage=stage,
             joint_names=joint_names,
             controller_time=np.zeros(n_c),
@@ -124,6 +169,18 @@ class StageRecord:
             joint_velocity=np.zeros((n_p, n_j)),
             joint_effort=np.zeros((n_p, n_j)),
         )
+        for group in groups:
+            for name in OPTIONAL_GROUPS[group]:
+                default = getattr(record, name)
+                rows = n_p if name in PLANT_RATE else n_c
+                trailing = (n_j,) if name == "feedforward_torque" else default.shape[1:]
+                setattr(record, name, np.zeros((rows, *trailing), dtype=default.dtype))
+        return record
+
+    def has(self, group: str) -> bool:
+        """True if the optional group was recorded (its arrays have rows)."""
+        name = OPTIONAL_GROUPS[group][0]
+        return len(getattr(self, name)) > 0
 
     def truncated(self, n_c: int, n_p: int) -> StageRecord:
         """The first n_c controller and n_p plant samples (a run that stopped early)."""
@@ -147,5 +204,20 @@ PLANT_RATE = frozenset(
         "joint_position",
         "joint_velocity",
         "joint_effort",
+        "object_pose",
     }
 )
+
+#: The §2 arrays, by the feature that records them (`StageRecord.allocate(groups=...)`).
+OPTIONAL_GROUPS: dict[str, tuple[str, ...]] = {
+    "interface": ("packet_status", "segment_age", "starved"),
+    "object": ("object_pose",),
+    "tracking": (
+        "object_measured",
+        "object_measurement_age",
+        "object_estimate",
+        "object_velocity_estimate",
+    ),
+    "impedance": ("explicit_modification", "impedance_modification", "nominal_wrench_tcp"),
+    "feedforward": ("feedforward_wrench", "feedforward_torque"),
+}

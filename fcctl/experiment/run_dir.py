@@ -64,8 +64,49 @@ def measure_stage(
             else None
         ),
     }
-    metrics["interface_starved_ticks"] = outcome.starved_ticks
+    metrics.update(outcome_metrics(outcome, config))
     return outcome, metrics
+
+
+def outcome_metrics(outcome: StageOutcome, config: ExperimentConfig) -> dict[str, Any]:
+    """What the loop counted (not in the record): the interface and the direct gains.
+
+    interface: packets sent, lost, late, stale (late ones dropped, a newer segment had
+    arrived) and the robot's starved ticks; the segment length in cycles, seconds and servo
+    time constants. direct (controller.type direct): the gains, the stiffness and crossover
+    they were tuned for.
+    """
+    from fcctl.config.models import servo_time_constant
+
+    counts = outcome.interface
+    interface = config.interface
+    horizon_s = interface.horizon_cycles * interface.period
+    out: dict[str, Any] = {
+        "interface_starved_ticks": outcome.starved_ticks,
+        "interface": {
+            "period_s": interface.period,
+            "latency_cycles": interface.latency_cycles,
+            "horizon_cycles": interface.horizon_cycles,
+            "horizon_s": horizon_s,
+            "horizon_time_constants": horizon_s / servo_time_constant(config),
+            "packets_sent": counts.sent,
+            "packets_lost": counts.lost,
+            "packets_late": counts.late,
+            "packets_stale": counts.stale,
+            "starved_ticks": counts.starved_ticks,
+        },
+    }
+    gains = outcome.direct_gains
+    if gains is not None:
+        axes = [i for i in range(3) if gains.kp[i] > 0.0]
+        out["direct"] = {
+            "kp_m_per_N": float(gains.kp[axes].max()) if axes else 0.0,
+            "ki_m_per_N": float(gains.ki[axes].max()) if axes else 0.0,
+            "tuned_stiffness_N_per_m": float(np.nanmax(gains.stiffness)) if axes else None,
+            "crossover_rad_s": gains.crossover,
+            "delay_s": gains.delay,
+        }
+    return out
 
 
 def stage_config(config: ExperimentConfig, stage: str) -> ExperimentConfig:

@@ -16,18 +16,37 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from fcctl.config.models import ExperimentConfig
+from fcctl.config.models import ExperimentConfig, interface_cycles
 from fcctl.control.controller import ForceController
+from fcctl.control.direct import DirectGains
 from fcctl.errors import ConfigError, RunInterrupted, SimulationError
 from fcctl.experiment.record import COMPLETE, FAILED, INTERRUPTED, StageRecord
 from fcctl.experiment.task import Reference
-from fcctl.plant.measurement import SensorReadout
+from fcctl.plant.measurement import ObjectTracker, SensorReadout
 from fcctl.plant.multibody import Plant, sensor_stiffness
 from fcctl.robot.arm import ArmKinematics, MountGeometry, load_arm
 from fcctl.robot.inner_loop import InnerLoop, JointServo, payload_model
+from fcctl.robot.interface import PacketSchedule
 from fcctl.spatial import pose7, rotate_inverse, se3_from_config
 
 StopCheck = Callable[[], str | None]
+
+
+@dataclass(frozen=True)
+class InterfaceCounts:
+    """What happened on the interface during a stage (§2).
+
+    Attributes:
+        sent, lost, late: packets the controller sent, that never arrived, that arrived late.
+        stale: late packets dropped on arrival, a newer segment having arrived before them.
+        starved_ticks: robot ticks past the end of its segment (holding the last knot).
+    """
+
+    sent: int = 0
+    lost: int = 0
+    late: int = 0
+    stale: int = 0
+    starved_ticks: int = 0
 
 
 @dataclass
@@ -39,6 +58,24 @@ class StageOutcome:
     controller_seconds: np.ndarray = field(default_factory=lambda: np.zeros(0))
     wall_seconds: float = 0.0
     starved_ticks: int = 0
+    interface: InterfaceCounts = InterfaceCounts()
+    direct_gains: DirectGains | None = None
+
+
+def record_groups(config: ExperimentConfig) -> frozenset[str]:
+    """The optional record groups (and log topics) a config's features produce."""
+    groups = set()
+    if config.interface.packets.active or config.controller.type == "direct":
+        groups.add("interface")
+    if config.contact.object.moves or config.tracking.enabled:
+        groups.add("object")
+    if config.tracking.enabled:
+        groups.add("tracking")
+    if config.controller.impedance.enabled:
+        groups.add("impedance")
+    if config.controller.force_feedforward:
+        groups.add("feedforward")
+    return frozenset(groups)
 
 
 class Setup:
@@ -94,11 +131,21 @@ class Setup:
             self.mount,
             self.K,
         )
-        cycles = -(
-            -round(config.task.duration / config.plant.step)
-            // round(config.interface.period / config.plant.step)
+        cycles = interface_cycles(config)
+        # One generator for the run, drawn in a fixed order: sensor noise, packets, tracking.
+        rng = np.random.default_rng(config.seed)
+        self.readout = SensorReadout(config.sensor, rng, cycles)
+        packets = config.interface.packets
+        self.packets = (
+            PacketSchedule.draw(packets, cycles, rng)
+            if packets.active
+            else PacketSchedule.none(cycles)
         )
-        self.readout = SensorReadout(config.sensor, np.random.default_rng(config.seed), cycles)
+        self.tracker = (
+            ObjectTracker(config.tracking, config.plant.step, config.task.duration, rng)
+            if config.tracking.enabled
+            else None
+        )
 
 
 def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None) -> StageOutcome:
@@ -124,7 +171,19 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
     n_cycles = (n_steps + ratio - 1) // ratio
     latency_steps = round(config.sensor.latency / step)
     ideal = config.robot.mode == "ideal"
-    rec = StageRecord.allocate(config.controller.stage, setup.joint_names, n_cycles, n_steps)
+    groups = record_groups(config)
+    rec = StageRecord.allocate(
+        config.controller.stage, setup.joint_names, n_cycles, n_steps, groups
+    )
+    packets, tracker = setup.packets, setup.tracker
+    record_interface = "interface" in groups
+    record_object = "object" in groups
+    record_tracking = "tracking" in groups
+    record_impedance = "impedance" in groups
+    record_feedforward = "feedforward" in groups
+    obj = plant.object
+    object_origin = obj.position.copy()
+    object_positions = rec.object_pose[:, :3]
     cycle_seconds = np.zeros(n_cycles)
     T_f_s, T_s_a = setup.mount.T_f_s, setup.mount.T_s_a
     T_w_b = se3_from_config(config.robot.base_pose)
@@ -140,6 +199,8 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
     try:
         for i in range(n_steps):
             t = i * step
+            if record_object:  # ground truth at the beginning of the step
+                rec.object_pose[i] = obj.pose7
             if i % ratio == 0:
                 plant.check()
                 if should_stop is not None:
@@ -150,11 +211,41 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
                 true_deflection = rec.deflection[k] if k < i else plant.deflection
                 reading, saturated = readout.read(true_deflection, t)
                 q_measured = plant.q[:n].copy()
+                measurement = (
+                    tracker.read(t, object_positions[: i + 1], object_origin)
+                    if tracker is not None
+                    else None
+                )
                 c0 = wallclock.perf_counter()
-                out = controller.cycle(t, reading, q_measured)
+                out = controller.cycle(t, reading, q_measured, measurement)
                 cycle_seconds[i_cycle] = wallclock.perf_counter() - c0
-                inner.send(out.segment)
-                inner.tick(t, q_measured)
+                inner.send(out.segment, packets.delay_cycles(i_cycle))
+                try:
+                    inner.tick(t, q_measured)
+                except ValueError as exc:  # the robot's IK: a commanded pose out of reach
+                    raise SimulationError(str(exc), time=t, quantity="joint target") from None
+                if record_interface:
+                    rec.packet_status[i_cycle] = packets.status[i_cycle]
+                    rec.segment_age[i_cycle] = inner.segment_age
+                    rec.starved[i_cycle] = inner.starved
+                if record_tracking and measurement is not None:
+                    estimate = controller.tracking
+                    assert estimate is not None
+                    rec.object_measured[i_cycle] = measurement.displacement
+                    rec.object_measurement_age[i_cycle] = t - measurement.time
+                    rec.object_estimate[i_cycle] = estimate.displacement(t)
+                    rec.object_velocity_estimate[i_cycle] = estimate.velocity
+                if record_impedance:
+                    if out.explicit_modification is not None:
+                        rec.explicit_modification[i_cycle] = out.explicit_modification
+                        rec.impedance_modification[i_cycle] = out.modification
+                    if out.nominal_wrench_tcp is not None:
+                        rec.nominal_wrench_tcp[i_cycle] = out.nominal_wrench_tcp
+                if record_feedforward:
+                    active = inner.active
+                    if active is not None:
+                        rec.feedforward_wrench[i_cycle] = active.wrench_world
+                    rec.feedforward_torque[i_cycle] = inner.tau_contact
                 rec.controller_time[i_cycle] = t
                 rec.reference_pose[i_cycle] = pose7(out.reference_pose)
                 rec.desired_pose[i_cycle] = pose7(out.desired_pose)
@@ -207,12 +298,29 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
     wrench, quat = rec.contact_wrench_tcp[:n_rec], rec.tcp_pose[:n_rec, 3:]
     wrench[:, :3] = rotate_inverse(quat, wrench[:, :3])  # world → real tcp frame, in bulk
     wrench[:, 3:] = rotate_inverse(quat, wrench[:, 3:])
+    counts = InterfaceCounts(
+        inner.sent_packets,
+        inner.lost_packets,
+        inner.late_packets,
+        inner.stale_packets,
+        inner.starved_ticks,
+    )
+    gains = controller.direct.gains if controller.direct is not None else None
     if error is None:
-        return StageOutcome(rec, None, cycle_seconds, wall, inner.starved_ticks)
+        return StageOutcome(rec, None, cycle_seconds, wall, inner.starved_ticks, counts, gains)
     record = rec.truncated(i_cycle, i)
     record.status = INTERRUPTED if isinstance(error, RunInterrupted) else FAILED
     record.message = str(error)
-    return StageOutcome(record, error, cycle_seconds[:i_cycle], wall, inner.starved_ticks)
+    return StageOutcome(
+        record, error, cycle_seconds[:i_cycle], wall, inner.starved_ticks, counts, gains
+    )
 
 
-__all__ = ["COMPLETE", "Setup", "StageOutcome", "run_stage"]
+__all__ = [
+    "COMPLETE",
+    "InterfaceCounts",
+    "Setup",
+    "StageOutcome",
+    "record_groups",
+    "run_stage",
+]

@@ -312,15 +312,25 @@ def available_metrics() -> frozenset[str]:
     import numpy as np
 
     from fcctl.config import load_experiment
+    from fcctl.control.direct import DirectGains
     from fcctl.experiment.metrics import stage_metrics
-    from fcctl.experiment.record import PHASE_CONTACT, StageRecord
+    from fcctl.experiment.record import OPTIONAL_GROUPS, PHASE_CONTACT, StageRecord
+    from fcctl.experiment.run_dir import outcome_metrics
+    from fcctl.experiment.runner import StageOutcome
 
     config = load_experiment(None).config
-    n_c, ratio = 20, 10
-    record = StageRecord.allocate("none", ("j",), n_c, n_c * ratio)
+    n_c, ratio = 120, 10  # long enough for the hold window (1 s after the ramp)
+    groups = frozenset(OPTIONAL_GROUPS)  # and every §2 group, for their metrics
+    record = StageRecord.allocate("none", ("j",), n_c, n_c * ratio, groups)
     record.controller_time[:] = np.arange(n_c) * ratio * config.plant.step
     record.plant_time[:] = np.arange(n_c * ratio) * config.plant.step
-    for poses in (record.reference_pose, record.desired_pose, record.tcp_pose):
+    for poses in (
+        record.reference_pose,
+        record.desired_pose,
+        record.actual_pose,
+        record.tcp_pose,
+        record.object_pose,
+    ):
         poses[:, 6] = 1.0  # identity quaternions
     record.phase[2:] = PHASE_CONTACT
     record.contact_wrench_tcp[:, 2] = -1.0
@@ -329,7 +339,8 @@ def available_metrics() -> frozenset[str]:
     )
     normal = np.array([0.0, 0.0, 1.0])  # names do not depend on it
     metrics = flatten(stage_metrics(record, short, normal))
-    metrics["interface_starved_ticks"] = 0
+    gains = DirectGains(np.ones(3), np.ones(3), np.ones(3), 1.0, 1.0)  # names only
+    metrics.update(flatten(outcome_metrics(StageOutcome(record, direct_gains=gains), short)))
     return frozenset(
         name for name, value in metrics.items() if name not in _NOT_METRICS and name != "timing"
     )
