@@ -30,10 +30,16 @@ from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.rosbag2 import ReaderError, StoragePlugin, Writer, WriterError
 from ruamel.yaml import YAML, YAMLError
 
-from fcctl.experiment.record import PLANT_RATE, TF_CHAIN, StageRecord
+from fcctl.experiment.record import OPTIONAL_GROUPS, PLANT_RATE, TF_CHAIN, StageRecord
 from fcctl.logs.cdr import CdrLayout, EncodedMessages
 from fcctl.logs.errors import LogError
-from fcctl.logs.types import CONTROLLER_STATE, typestore
+from fcctl.logs.types import (
+    CONTROLLER_STATE,
+    IMPEDANCE_STATE,
+    INTERFACE_STATE,
+    OBJECT_TRACKING,
+    typestore,
+)
 
 if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
@@ -55,6 +61,7 @@ WORLD_FRAME, BASE_FRAME, SENSOR_FRAME, SENSOR_MOVING_FRAME, TCP_FRAME = (
     "sensor_moving",
     "tcp",
 )
+REFERENCE_FRAME = "reference"  # the programmed tcp pose x_r (§2.2's system r)
 
 
 @dataclass(frozen=True)
@@ -85,6 +92,19 @@ TOPICS = (
     Topic("/joint_states", JOINT_STATE, plant_rate=True),
     Topic("/tf", TF_MESSAGE, plant_rate=False),
 )
+
+#: §2 topics, by record group (`fcctl.experiment.record.OPTIONAL_GROUPS`): written after
+#: `TOPICS` only when the stage recorded the group, i.e. when its feature was configured.
+OPTIONAL_TOPICS: dict[str, tuple[Topic, ...]] = {
+    "interface": (Topic("/fcctl/interface/state", INTERFACE_STATE, plant_rate=False),),
+    "object": (Topic("/fcctl/object/pose", POSE_STAMPED, plant_rate=True),),
+    "tracking": (Topic("/fcctl/object/tracking", OBJECT_TRACKING, plant_rate=False),),
+    "impedance": (Topic("/fcctl/impedance/state", IMPEDANCE_STATE, plant_rate=False),),
+    "feedforward": (
+        Topic("/fcctl/robot/feedforward_wrench", WRENCH_STAMPED, plant_rate=False),
+        Topic("/fcctl/robot/feedforward_torque", JOINT_STATE, plant_rate=False),
+    ),
+}
 
 #: Keys of the bag's custom_data (metadata.yaml); all values are strings.
 KEY_STAGE, KEY_STATUS, KEY_MESSAGE = "fcctl.stage", "fcctl.status", "fcctl.message"
@@ -126,7 +146,22 @@ _SHAPES: dict[str, tuple[int | None, ...]] = {
     "joint_velocity": (None,),
     "joint_effort": (None,),
 }
-_BOOL_FIELDS = ("saturated", "contact_detected")
+_BOOL_FIELDS = ("saturated", "contact_detected", "starved")
+_OPTIONAL_SHAPES: dict[str, tuple[int | None, ...]] = {
+    "packet_status": (),
+    "segment_age": (),
+    "starved": (),
+    "object_pose": (7,),
+    "object_measured": (3,),
+    "object_measurement_age": (),
+    "object_estimate": (3,),
+    "object_velocity_estimate": (3,),
+    "explicit_modification": (6,),
+    "impedance_modification": (6,),
+    "nominal_wrench_tcp": (6,),
+    "feedforward_wrench": (6,),
+    "feedforward_torque": (None,),
+}
 
 
 # -- writing --------------------------------------------------------------------------------
@@ -321,6 +356,9 @@ def _encode(record: StageRecord, plant_decimation: int, store: Typestore) -> lis
     )
     tf = controller["tf"]
     tf_stamp = {k: np.repeat(v[:, None], len(TF_CHAIN), axis=1) for k, v in stamp_c.items()}
+    optional = _optional_encoders(
+        record, arrays, plant, controller, stamp_c, stamp_p, poses, joint_count, store
+    )
 
     encoders: dict[str, Callable[[], EncodedMessages]] = {
         "/fcctl/reference_pose": lambda: poses(controller["reference_pose"], stamp_c),
@@ -369,16 +407,95 @@ def _encode(record: StageRecord, plant_decimation: int, store: Typestore) -> lis
             }
         ),
     }
+    encoders.update(optional)
+    written = [*TOPICS, *(t for g in OPTIONAL_TOPICS.values() for t in g if t.name in optional)]
     return [
         _EncodedTopic(
             topic, plant_ns if topic.plant_rate else controller_ns, encoders[topic.name]()
         )
-        for topic in TOPICS
+        for topic in written
     ]
 
 
+def _optional_encoders(
+    record: StageRecord,
+    arrays: dict[str, np.ndarray],
+    plant: dict[str, np.ndarray],
+    controller: dict[str, np.ndarray],
+    stamp_c: dict[str, np.ndarray],
+    stamp_p: dict[str, np.ndarray],
+    poses: Callable[[np.ndarray, dict[str, np.ndarray]], EncodedMessages],
+    joint_count: int,
+    store: Typestore,
+) -> dict[str, Callable[[], EncodedMessages]]:
+    """Encoders of the §2 topics whose group the record holds."""
+    present = {group for group in OPTIONAL_TOPICS if OPTIONAL_GROUPS[group][0] in arrays}
+    encoders: dict[str, Callable[[], EncodedMessages]] = {}
+
+    def vector(prefix: str, values: np.ndarray) -> dict[str, np.ndarray]:
+        return {f"{prefix}.{a}": values[:, i] for i, a in enumerate(_XYZ)}
+
+    if "interface" in present:
+        layout = CdrLayout(store, INTERFACE_STATE, constants={"header.frame_id": WORLD_FRAME})
+        encoders["/fcctl/interface/state"] = lambda: layout.encode(
+            {
+                **stamp_c,
+                "packet": controller["packet_status"],
+                "segment_age": controller["segment_age"],
+                "starved": controller["starved"],
+            }
+        )
+    if "object" in present:
+        encoders["/fcctl/object/pose"] = lambda: poses(plant["object_pose"], stamp_p)
+    if "tracking" in present:
+        tracking = CdrLayout(store, OBJECT_TRACKING, constants={"header.frame_id": WORLD_FRAME})
+        encoders["/fcctl/object/tracking"] = lambda: tracking.encode(
+            {
+                **stamp_c,
+                **vector("measured_displacement", controller["object_measured"]),
+                "measurement_age": controller["object_measurement_age"],
+                **vector("estimated_displacement", controller["object_estimate"]),
+                **vector("estimated_velocity", controller["object_velocity_estimate"]),
+            }
+        )
+    if "impedance" in present:
+        impedance = CdrLayout(
+            store, IMPEDANCE_STATE, constants={"header.frame_id": REFERENCE_FRAME}
+        )
+        encoders["/fcctl/impedance/state"] = lambda: impedance.encode(
+            {
+                **stamp_c,
+                "explicit_modification": controller["explicit_modification"],
+                "modification": controller["impedance_modification"],
+                **_wrench_columns("nominal_wrench_tcp", controller["nominal_wrench_tcp"]),
+            }
+        )
+    if "feedforward" in present:
+        wrench = CdrLayout(store, WRENCH_STAMPED, constants={"header.frame_id": WORLD_FRAME})
+        torque = CdrLayout(
+            store,
+            JOINT_STATE,
+            constants={"header.frame_id": BASE_FRAME, "name": list(record.joint_names)},
+            sequence_lengths={"position": 0, "velocity": 0, "effort": joint_count},
+        )
+        n = len(controller["controller_time"])
+        encoders["/fcctl/robot/feedforward_wrench"] = lambda: wrench.encode(
+            {**stamp_c, **_wrench_columns("wrench", controller["feedforward_wrench"])}
+        )
+        encoders["/fcctl/robot/feedforward_torque"] = lambda: torque.encode(
+            {
+                **stamp_c,
+                "position": np.zeros((n, 0)),
+                "velocity": np.zeros((n, 0)),
+                "effort": controller["feedforward_torque"],
+            }
+        )
+    return encoders
+
+
 def _checked_arrays(record: StageRecord) -> dict[str, np.ndarray]:
-    """The logged arrays of `record`, with shapes and dtypes checked."""
+    """The logged arrays of `record`, with shapes and dtypes checked (the §2 groups only
+    when recorded: they have no rows otherwise)."""
     joint_count = len(record.joint_names)
     if not all(isinstance(n, str) for n in record.joint_names):
         raise LogError(f"StageRecord.joint_names must be strings, got {record.joint_names!r}")
@@ -408,6 +525,31 @@ def _checked_arrays(record: StageRecord) -> dict[str, np.ndarray]:
     phase = arrays["phase"]
     if phase.size and (phase.dtype.kind == "f" or phase.min() < 0 or phase.max() > 255):
         raise LogError("StageRecord.phase must hold integers in [0, 255] (PHASE_* constants)")
+    for group, names in OPTIONAL_GROUPS.items():
+        if all(len(np.asarray(getattr(record, name))) == 0 for name in names):
+            continue  # not recorded
+        for field in names:
+            array = np.asarray(getattr(record, field))
+            trailing = _OPTIONAL_SHAPES[field]
+            expected = tuple(joint_count if n is None else n for n in trailing)
+            if array.ndim != 1 + len(expected) or array.shape[1:] != expected:
+                wanted = "".join(f", {n}" for n in expected)
+                raise LogError(f"StageRecord.{field} has shape {array.shape}, expected (n{wanted})")
+            rate = field in PLANT_RATE
+            first, count = rows[rate]
+            if len(array) != count:
+                raise LogError(
+                    f"StageRecord.{field} ({group}) has {len(array)} rows but {first} has "
+                    f"{count} ({'plant' if rate else 'controller'} rate)"
+                )
+            if field in _BOOL_FIELDS and array.dtype != np.bool_:
+                raise LogError(f"StageRecord.{field} must be bool, got {array.dtype}")
+            if field not in _BOOL_FIELDS and array.dtype.kind not in "iuf":
+                raise LogError(f"StageRecord.{field} must be numeric, got {array.dtype}")
+            arrays[field] = array
+    status = arrays.get("packet_status")
+    if status is not None and status.size and (status.dtype.kind == "f" or status.max() > 255):
+        raise LogError("StageRecord.packet_status must hold integers in [0, 255] (PACKET_*)")
     return arrays
 
 
@@ -500,7 +642,8 @@ def read_stage(path: Path) -> StageRecord:
     """
     path = Path(path)
     custom = _custom_data_of(path)
-    topics = _read_topics(path, [t.name for t in TOPICS])
+    optional = [t.name for group in OPTIONAL_TOPICS.values() for t in group]
+    topics = _read_topics(path, [t.name for t in TOPICS], optional=optional)
     controller_ns, states = topics["/fcctl/controller/state"]
     plant_ns, joints = topics["/joint_states"]
     try:
@@ -547,7 +690,46 @@ def read_stage(path: Path) -> StageRecord:
     record.joint_velocity = _rows([m.velocity for m in joints], n_j)
     record.joint_effort = _rows([m.effort for m in joints], n_j)
     record.deflection = np.full((len(plant_ns), 6), np.nan)
+    _read_optional(record, topics, n_j)
     return record
+
+
+def _read_optional(
+    record: StageRecord, topics: dict[str, tuple[np.ndarray, list[Any]]], n_j: int
+) -> None:
+    """The §2 groups whose topics the bag has; the others keep their empty defaults."""
+    if "/fcctl/interface/state" in topics:
+        states = topics["/fcctl/interface/state"][1]
+        record.packet_status = np.array([m.packet for m in states], dtype=np.uint8)
+        record.segment_age = np.array([m.segment_age for m in states], dtype=np.float64)
+        record.starved = np.array([m.starved for m in states], dtype=bool)
+    if "/fcctl/object/pose" in topics:
+        msgs = topics["/fcctl/object/pose"][1]
+        record.object_pose = _rows([_pose_row(m.pose) for m in msgs], 7)
+    if "/fcctl/object/tracking" in topics:
+        msgs = topics["/fcctl/object/tracking"][1]
+        record.object_measured = _rows([_vector_row(m.measured_displacement) for m in msgs], 3)
+        record.object_measurement_age = np.array(
+            [m.measurement_age for m in msgs], dtype=np.float64
+        )
+        record.object_estimate = _rows([_vector_row(m.estimated_displacement) for m in msgs], 3)
+        record.object_velocity_estimate = _rows(
+            [_vector_row(m.estimated_velocity) for m in msgs], 3
+        )
+    if "/fcctl/impedance/state" in topics:
+        msgs = topics["/fcctl/impedance/state"][1]
+        record.explicit_modification = _rows([m.explicit_modification for m in msgs], 6)
+        record.impedance_modification = _rows([m.modification for m in msgs], 6)
+        record.nominal_wrench_tcp = _rows([_wrench_row(m.nominal_wrench_tcp) for m in msgs], 6)
+    if "/fcctl/robot/feedforward_wrench" in topics:
+        msgs = topics["/fcctl/robot/feedforward_wrench"][1]
+        record.feedforward_wrench = _rows([_wrench_row(m.wrench) for m in msgs], 6)
+        torques = topics["/fcctl/robot/feedforward_torque"][1]
+        record.feedforward_torque = _rows([m.effort for m in torques], n_j)
+
+
+def _vector_row(vector: Any) -> tuple[float, ...]:
+    return (vector.x, vector.y, vector.z)
 
 
 def _rows(rows: Sequence[Any], *shape: int) -> np.ndarray:
@@ -569,22 +751,29 @@ def _wrench_row(wrench: Any) -> tuple[float, ...]:
     return (f.x, f.y, f.z, m.x, m.y, m.z)
 
 
-def _read_topics(path: Path, names: Sequence[str]) -> dict[str, tuple[np.ndarray, list[Any]]]:
-    """Log times [ns] and messages of each topic in `names`, in one pass over the bag."""
-    stamps: dict[str, list[int]] = {n: [] for n in names}
-    messages: dict[str, list[Any]] = {n: [] for n in names}
+def _read_topics(
+    path: Path, names: Sequence[str], optional: Sequence[str] = ()
+) -> dict[str, tuple[np.ndarray, list[Any]]]:
+    """Log times [ns] and messages of each topic in `names`, and of those in `optional`
+    that the bag has, in one pass over the bag."""
+    stamps: dict[str, list[int]] = {n: [] for n in (*names, *optional)}
+    messages: dict[str, list[Any]] = {n: [] for n in stamps}
     try:
         with AnyReader([path], default_typestore=typestore()) as reader:
             wanted = [c for c in reader.connections if c.topic in stamps]
             if missing := sorted(set(names) - {c.topic for c in wanted}):
                 raise LogError(f"{path}: no topic {', '.join(missing)} in the bag")
+            present = {c.topic for c in wanted}
+            for name in optional:
+                if name not in present:
+                    del stamps[name], messages[name]
             deserialize = reader.deserialize
             for connection, stamp, raw in reader.messages(connections=wanted):
                 stamps[connection.topic].append(stamp)
                 messages[connection.topic].append(deserialize(raw, connection.msgtype))
     except (AnyReaderError, ReaderError, OSError) as exc:
         raise LogError(f"cannot read the bag {path}: {exc}") from exc
-    return {n: (np.array(stamps[n], dtype=np.int64), messages[n]) for n in names}
+    return {n: (np.array(stamps[n], dtype=np.int64), messages[n]) for n in stamps}
 
 
 def _custom_data_of(path: Path) -> dict[str, str]:

@@ -19,13 +19,16 @@ def unit_poses(rng: np.random.Generator, *shape: int) -> np.ndarray:
     return pose
 
 
-def random_record(seed: int = 0, n_c: int = 120, n_p: int = 1200) -> StageRecord:
-    """A record with every field random but valid: unit quaternions, increasing times.
+def random_record(
+    seed: int = 0, n_c: int = 120, n_p: int = 1200, groups: frozenset[str] = frozenset()
+) -> StageRecord:
+    """A record with every field random but valid: unit quaternions, increasing times; the
+    optional §2 `groups` recorded too.
 
     Times start off zero and have jittered steps so that the ns rounding is exercised.
     """
     rng = np.random.default_rng(seed)
-    record = StageRecord.allocate("4.3", JOINTS, n_c, n_p)
+    record = StageRecord.allocate("4.3", JOINTS, n_c, n_p, groups)
     record.controller_time[:] = 0.25 + np.arange(n_c) * 0.010 + rng.uniform(0, 1e-4, n_c)
     record.plant_time[:] = 0.25 + np.arange(n_p) * 0.001 + rng.uniform(0, 1e-5, n_p)
     for name in ("reference_pose", "desired_pose", "actual_pose", "measured_deflection"):
@@ -53,6 +56,25 @@ def random_record(seed: int = 0, n_c: int = 120, n_p: int = 1200) -> StageRecord
     record.condition_orientation[:] = rng.random(n_c)
     record.object_rotation_std[:] = rng.random(n_c) * 1e-3
     record.deflection[:] = rng.normal(scale=1e-3, size=(n_p, 6))
+    if "interface" in groups:
+        record.packet_status[:] = rng.integers(0, 3, n_c)
+        record.segment_age[:] = rng.uniform(-1.0, 0.1, n_c)
+        record.starved[:] = rng.random(n_c) < 0.2
+    if "object" in groups:
+        record.object_pose[:] = unit_poses(rng, n_p)
+    for name in (
+        "object_measured",
+        "object_measurement_age",
+        "object_estimate",
+        "object_velocity_estimate",
+        "explicit_modification",
+        "impedance_modification",
+        "nominal_wrench_tcp",
+        "feedforward_wrench",
+        "feedforward_torque",
+    ):
+        array = getattr(record, name)
+        array[:] = rng.normal(scale=1e-2, size=array.shape)
     return record
 
 
