@@ -194,7 +194,7 @@ def plot_command(
     run_dir: Annotated[
         Path,
         typer.Argument(
-            help="Run directory written by `fcctl simulate` (or a sweep directory).",
+            help="Run directory written by `fcctl simulate` (or a sweep or comparison directory).",
         ),
     ],
 ) -> None:
@@ -320,6 +320,70 @@ def sweep(
     if result.pending:
         reason = f"interrupted by {result.stopped_by}" if result.stopped_by else "incomplete"
         _fail(1, f"sweep {reason}: run the same command again to do the {result.pending} left")
+
+
+@app.command()
+def compare(
+    spec: Annotated[
+        Path,
+        typer.Argument(
+            help="Comparison spec (YAML), e.g. configs/section2/compare_interface_period.yaml."
+        ),
+    ],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Comparison directory.")],
+    workers: Annotated[
+        int | None, typer.Option(min=1, help="Local worker processes; default: all cores.")
+    ] = None,
+    set_: SetOption = None,
+    overwrite: Annotated[
+        bool, typer.Option("--overwrite", help="Replace the contents of an existing --out.")
+    ] = False,
+    plot: Annotated[
+        bool, typer.Option("--plot", help="Write the figures too, as `fcctl plot DIR` does.")
+    ] = False,
+) -> None:
+    """Compare variants of an experiment (over one swept axis): table and contrasts.
+
+    Writes DIR/summary.json (the table of the metrics and, per contrast, which variant is
+    better for each metric and axis value), DIR/results.csv and, with keep: runs, every run's
+    directory under DIR/runs/. Exit code 0 when every run completed, 1 when one failed or the
+    comparison was interrupted, 2 on a bad spec.
+    """
+    from fcctl.compare import load_comparison, run_comparison, table_text
+    from fcctl.experiment.interrupt import stop_on_signals
+
+    loaded = guarded(lambda: load_comparison(spec, tuple(set_ or [])))
+    typer.echo(f"comparison {loaded.spec.name}: {len(loaded.runs)} runs", err=True)
+
+    def report(run: object, outcome: object) -> None:
+        typer.echo(f"  {getattr(run, 'slug', '')}: {getattr(outcome, 'status', '')}", err=True)
+
+    with stop_on_signals() as flag:
+        result = guarded(
+            lambda: run_comparison(
+                loaded,
+                out,
+                workers=workers,
+                should_stop=flag,
+                overwrite=overwrite,
+                on_run=report,
+            )
+        )
+    typer.echo(table_text(result.summary))
+    for entry in result.summary["contrasts"]:
+        count = entry["count"]
+        typer.echo(
+            f"contrast {entry['name']}: {entry['a']} better {count['a']}, "
+            f"{entry['b']} better {count['b']}, ties {count['tie']} (metric × axis value)"
+        )
+    typer.echo(f"comparison directory: {result.directory}  (status: {result.summary['status']})")
+    if plot:
+        with contextlib.suppress(typer.Exit):
+            _plot(result.directory)
+    if result.stopped_by is not None:
+        _fail(1, f"comparison interrupted by {result.stopped_by}")
+    if result.failed:
+        _fail(1, f"{result.failed} run(s) failed (see the status column)")
 
 
 def main() -> None:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import importlib
 from collections.abc import Callable
 from pathlib import Path
-from typing import cast
+from typing import TYPE_CHECKING, cast
 
 from fcctl.errors import ConfigError
 from fcctl.plots.figures import (
@@ -27,6 +27,9 @@ from fcctl.plots.figures import (
     stage_label,
 )
 from fcctl.plots.run import RunLogs, StageLog, read_run
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = [
     "FORMATS",
@@ -49,6 +52,8 @@ __all__ = [
 FORMATS = ("png", "pdf")
 #: A directory holding this file is a sweep, not a run.
 SWEEP_FILE = "sweep.yaml"
+#: A directory holding this file is a comparison (`fcctl compare`).
+COMPARE_FILE = "compare.yaml"
 
 _PNG_DPI = 150
 
@@ -59,7 +64,9 @@ def plot_run(run_dir: Path) -> list[Path]:
     For an experiment NAME: desired x [mm] and desired tilt β [mrad] over time, one curve per
     stage (``fig09_x``/``fig10_beta`` for point_surface, ``fig11_x``/``fig12_beta`` for
     form_fit, else ``NAME_x``/``NAME_beta``), and δ with the contact force
-    (``fig09_10_delta_force``, ``fig11_12_delta_force``, else ``NAME_delta_force``); each
+    (``fig09_10_delta_force``, ``fig11_12_delta_force``, else ``NAME_delta_force``); and
+    for the §2 features a run used (their topics are in its logs) ``NAME_interface``,
+    ``NAME_tracking``, ``NAME_impedance``, ``NAME_feedforward`` (`SECTION2_FIGURES`); each
     as .png and .pdf. Existing files of these names are replaced.
 
     Args:
@@ -76,12 +83,13 @@ def plot_run(run_dir: Path) -> list[Path]:
     run = read_run(run_dir)
     names = figure_names(run.name)
     written: list[Path] = []
-    for stem, build in (
-        (names.x, position_figure),
-        (names.beta, orientation_figure),
-        (names.delta_force, delta_force_figure),
-    ):
-        figure = build(run)
+    figures = [
+        (names.x, position_figure(run)),
+        (names.beta, orientation_figure(run)),
+        (names.delta_force, delta_force_figure(run)),
+        *_section2_figures(run),
+    ]
+    for stem, figure in figures:
         for fmt in FORMATS:
             path = run_dir / f"{stem}.{fmt}"
             try:
@@ -100,6 +108,34 @@ def plot_run(run_dir: Path) -> list[Path]:
     return written
 
 
+#: §2 figures of a run: (file suffix, the topic that marks the feature, panels).
+SECTION2_FIGURES = (
+    ("interface", "/fcctl/interface/state", ("interface", "normal_force")),
+    ("tracking", "/fcctl/object/tracking", ("tracking", "normal_force", "modification")),
+    ("impedance", "/fcctl/impedance/state", ("modification", "normal_force")),
+    ("feedforward", "/fcctl/robot/feedforward_wrench", ("pose_error", "normal_force")),
+)
+
+
+def _section2_figures(run: RunLogs) -> list[tuple[str, Figure]]:
+    """NAME_interface, NAME_tracking, NAME_impedance, NAME_feedforward: for each §2 feature
+    whose topic a stage log has, its signals over time, one line per stage."""
+    from fcctl.plots.section2 import has_topic, read_signals, time_series_figure
+
+    present = [
+        (kind, panels)
+        for kind, topic, panels in SECTION2_FIGURES
+        if any(has_topic(log.path, topic) for log in run.stages)
+    ]
+    if not present:
+        return []
+    curves = [(stage_label(log), read_signals(log.path)) for log in run.stages]
+    return [
+        (f"{run.name}_{kind}", time_series_figure(curves, panels, f"experiment {run.name}: {kind}"))
+        for kind, panels in present
+    ]
+
+
 def plot_directory(path: Path) -> list[Path]:
     """Write the figures of a run directory, or of a sweep directory (one with sweep.yaml).
 
@@ -110,6 +146,10 @@ def plot_directory(path: Path) -> list[Path]:
     path = Path(path)
     if (path / SWEEP_FILE).is_file():
         return _sweep_plotter(path)(path)
+    if (path / COMPARE_FILE).is_file():
+        from fcctl.compare.plots import plot_comparison
+
+        return plot_comparison(path)
     return plot_run(path)
 
 

@@ -1,0 +1,32 @@
+"""Comparisons: named variants of an experiment, over one swept axis, with a verdict table.
+
+    comparison = load_comparison("configs/section2/compare_interface_period.yaml")
+    result = run_comparison(comparison, Path("runs/t0"), workers=2)
+    plot_comparison(Path("runs/t0"))                   # fcctl.compare.plots
+
+See `fcctl.compare.run` for the directory layout and `fcctl.compare.spec` for the spec.
+"""
+
+from __future__ import annotations
+
+from fcctl.compare.run import (
+    CompareResult,
+    CompareRun,
+    Comparison,
+    is_comparison_directory,
+    load_comparison,
+    run_comparison,
+    table_text,
+)
+from fcctl.compare.spec import CompareSpec
+
+__all__ = [
+    "CompareResult",
+    "CompareRun",
+    "CompareSpec",
+    "Comparison",
+    "is_comparison_directory",
+    "load_comparison",
+    "run_comparison",
+    "table_text",
+]

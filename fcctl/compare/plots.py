@@ -1,0 +1,232 @@
+"""Figures of a comparison directory, from its summary and its runs' logs alone.
+
+- ``NAME_metrics``: each metric against the axis (one line per variant), or as bars per
+  variant without an axis.
+- ``NAME_time``: the chosen signals over time, one line per variant (at `time_series_at`, by
+  default the first axis value); needs the runs' logs (keep: runs).
+- ``NAME_tradeoff``: one metric against another, one point per variant and axis value.
+
+Each as PNG and PDF in the comparison directory; matplotlib on an Agg canvas, never shown.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from ruamel.yaml import YAML
+
+from fcctl.compare.run import SPEC_FILE, SUMMARY_FILE
+from fcctl.errors import ConfigError
+from fcctl.plots.section2 import COLORS, read_signals, stage_log_of, time_series_figure
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+_MARKERS = ("o", "s", "^", "v", "D", "x", "P", "*")
+
+#: Axis labels of the metrics the shipped comparisons use (others: the metric's name).
+METRIC_LABELS = {
+    "force_error_rms_N": "force error RMS, hold [N]",
+    "force_error_rms_contact_N": "force error RMS from contact [N]",
+    "force_error_max_N": "largest force error, hold [N]",
+    "overshoot": "overshoot at contact [-]",
+    "settling_time_s": "settling time (±5 %) [s]",
+    "peak_normal_force_N": "peak contact force [N]",
+    "pose_error_final_mm": "pose error x_a − x_d [mm]",
+    "path_deviation_rms_mm": "path deviation RMS [mm]",
+    "path_deviation_max_mm": "largest path deviation [mm]",
+    "normal_force_final_error": "force error, last 2 s [-]",
+    "tool_slip_mm": "tool slip on the object [mm]",
+    "tracking_error_rms_mm": "tracking error RMS [mm]",
+}
+
+
+def _read(directory: Path) -> tuple[dict[str, Any], dict[str, Any]]:
+    try:
+        summary = json.loads((directory / SUMMARY_FILE).read_text(encoding="utf-8"))
+        spec = YAML(typ="safe", pure=True).load((directory / SPEC_FILE).read_text("utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ConfigError.single(str(directory), f"not a finished comparison: {exc}") from None
+    return summary, spec
+
+
+def plot_comparison(directory: Path) -> list[Path]:
+    """Write the figures of a comparison directory; returns the files, PNG before PDF.
+
+    Raises:
+        ConfigError: not a finished comparison, or a run's log is missing or unreadable.
+    """
+    directory = Path(directory)
+    summary, spec = _read(directory)
+    name = summary["name"]
+    written: list[Path] = []
+    figures: list[tuple[str, Figure]] = [(f"{name}_metrics", metrics_figure(summary))]
+    series = spec.get("figures", {}).get("time_series") or []
+    if spec.get("keep") == "runs" and series:
+        figures.append((f"{name}_time", comparison_time_figure(directory, summary, spec)))
+    tradeoff = spec.get("figures", {}).get("tradeoff")
+    if tradeoff:
+        figures.append((f"{name}_tradeoff", tradeoff_figure(summary, tradeoff[0], tradeoff[1])))
+    for stem, figure in figures:
+        for fmt in ("png", "pdf"):
+            path = directory / f"{stem}.{fmt}"
+            try:
+                figure.savefig(
+                    path,
+                    format=fmt,
+                    dpi=150,
+                    bbox_inches="tight",
+                    pad_inches=0.05,
+                    metadata={"CreationDate": None} if fmt == "pdf" else None,
+                )
+            except OSError as exc:
+                raise ConfigError.single(str(path), f"cannot write the figure: {exc}") from None
+            written.append(path)
+    return written
+
+
+def _new_figure(size: tuple[float, float]) -> Figure:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=size, layout="constrained")
+    FigureCanvasAgg(figure)
+    return figure
+
+
+def _style() -> Any:
+    from fcctl.plots.figures import _style as paper_style
+
+    return paper_style()
+
+
+def _metric(result: dict[str, Any], metric: str) -> float:
+    value = result["metrics"].get(metric) if result["status"] == "complete" else None
+    return float(value) if isinstance(value, int | float) else float("nan")
+
+
+def metrics_figure(summary: dict[str, Any]) -> Figure:
+    """Each metric against the axis, one line per variant (bars without an axis).
+
+    A run that failed is a gap; a metric it could not compute (a force that never settled)
+    too, marked in the panel's title.
+    """
+    metrics = summary["metrics"]
+    variants = summary["variants"]
+    axis = summary.get("axis")
+    columns = 2 if len(metrics) > 1 else 1
+    rows = -(-len(metrics) // columns)
+    with _style():
+        figure = _new_figure((7.5 if columns == 2 else 6.0, 1.4 + 2.6 * rows))
+        grid = figure.subplots(rows, columns, squeeze=False)
+        for k in range(rows * columns, len(metrics), -1):
+            grid.flat[k - 1].set_visible(False)
+        for panel, metric in zip(grid.flat, metrics, strict=False):
+            missing = 0
+            for j, variant in enumerate(variants):
+                results = [r for r in summary["results"] if r["variant"] == variant["name"]]
+                values = np.array([_metric(r, metric) for r in results])
+                missing += int(np.isnan(values).sum())
+                color, marker = COLORS[j % len(COLORS)], _MARKERS[j % len(_MARKERS)]
+                if axis:
+                    x = np.array([r["value"] for r in results], dtype=float) * axis["scale"]
+                    panel.plot(
+                        x,
+                        values,
+                        color=color,
+                        marker=marker,
+                        markersize=5,
+                        markerfacecolor="none",
+                        label=variant["title"],
+                    )
+                else:
+                    panel.bar(j, values[0], color=color, label=variant["title"])
+            if axis:
+                unit = f" [{axis['unit']}]" if axis["unit"] else ""
+                panel.set_xlabel(
+                    f"{axis['title']}{unit}" if "[" not in axis["title"] else axis["title"]
+                )
+            else:
+                panel.set_xticks(range(len(variants)), [str(j + 1) for j in range(len(variants))])
+                panel.set_xlabel("variant")
+            panel.set_ylabel(METRIC_LABELS.get(metric, metric), fontsize=9.0)
+            panel.grid(True, color="0.88", linewidth=0.8)
+            if missing:
+                panel.set_title(
+                    f"{missing} run(s) without a value (failed / never settled)",
+                    fontsize=8.0,
+                    color="tab:red",
+                )
+        figure.suptitle(
+            f"{summary['name']}: {summary.get('description') or ''}".strip(": "), fontsize=11.0
+        )
+        handles, labels = grid.flat[0].get_legend_handles_labels()
+        if not axis:
+            labels = [f"{j + 1}: {label}" for j, label in enumerate(labels)]
+        figure.legend(handles, labels, loc="outside lower center", ncols=1, frameon=False)
+    return figure
+
+
+def comparison_time_figure(
+    directory: Path, summary: dict[str, Any], spec: dict[str, Any]
+) -> Figure:
+    """The chosen signals over time, one line per variant, from the runs' logs."""
+    figures = spec.get("figures", {})
+    at = figures.get("time_series_at")
+    axis = summary.get("axis")
+    if axis and at is None:
+        at = axis["values"][0]
+    curves = []
+    for variant in summary["variants"]:
+        for result in summary["results"]:
+            if result["variant"] != variant["name"] or (axis and result["value"] != at):
+                continue
+            if result["run"] is None or result["status"] not in ("complete", "failed"):
+                continue
+            log = stage_log_of(directory / result["run"])
+            label = variant["title"] + ("" if result["status"] == "complete" else " (failed)")
+            curves.append((label, read_signals(log)))
+    title = f"{summary['name']}: over time"
+    if axis:
+        unit = f" {axis['unit']}" if axis["unit"] else ""
+        title += f" at {axis['path']} = {at * axis['scale']:g}{unit}"
+    window = figures.get("time_window")
+    return time_series_figure(
+        curves,
+        figures.get("time_series") or ["normal_force"],
+        title,
+        tuple(window) if window else None,
+    )
+
+
+def tradeoff_figure(summary: dict[str, Any], x_metric: str, y_metric: str) -> Figure:
+    """y against x, one point per variant and axis value (connected in axis order)."""
+    axis = summary.get("axis")
+    with _style():
+        figure = _new_figure((6.4, 5.4))
+        axes = figure.subplots()
+        for j, variant in enumerate(summary["variants"]):
+            results = [r for r in summary["results"] if r["variant"] == variant["name"]]
+            x = np.array([_metric(r, x_metric) for r in results])
+            y = np.array([_metric(r, y_metric) for r in results])
+            color, marker = COLORS[j % len(COLORS)], _MARKERS[j % len(_MARKERS)]
+            axes.plot(
+                x,
+                y,
+                color=color,
+                marker=marker,
+                markersize=7,
+                linestyle="-" if axis else "",
+                label=variant["title"],
+            )
+        axes.set_xlabel(METRIC_LABELS.get(x_metric, x_metric))
+        axes.set_ylabel(METRIC_LABELS.get(y_metric, y_metric))
+        axes.grid(True, color="0.88", linewidth=0.8)
+        axes.set_title(f"{summary['name']}: {y_metric} against {x_metric}", fontsize=10.0)
+        figure.legend(
+            *axes.get_legend_handles_labels(), loc="outside lower center", ncols=1, frameon=False
+        )
+    return figure
