@@ -20,32 +20,37 @@ from fcctl.plant.measurement import ObjectMeasurement
 
 
 class ObjectEstimate:
-    """Object displacement and velocity from the measurements (world frame).
+    """Object displacement and velocity from the measurements (world frame): an α-β tracker.
 
-    The velocity is the difference of consecutive measurements over their time step,
-    low-passed with `velocity_time_constant`. With `extrapolate`, the displacement at time t
-    is the newest measurement plus the velocity times its age; without, the newest
-    measurement as it is.
+    At each new measurement z (taken at t_m, dt after the previous one): predict
+    p⁻ = p + v dt, then p = p⁻ + α (z − p⁻), v = v + β/dt (z − p⁻), with
+    α = 1 − exp(−dt/τ) and β = α²/(2 − α) (Benedict-Bordner: the least noise for a given
+    response to a change of velocity); a constant velocity is followed without lag. With
+    `extrapolate`, the displacement at time t is p + v (t − t_m); without, p.
     """
 
     def __init__(self, config: TrackingConfig, extrapolate: bool) -> None:
-        self.time_constant = config.velocity_time_constant
+        self.time_constant = config.filter_time_constant
         self.extrapolate = extrapolate
         self.time: float | None = None  # when the newest measurement was taken [s]
-        self.measured = np.zeros(3)
+        self.position = np.zeros(3)
         self.velocity = np.zeros(3)
 
     def update(self, measurement: ObjectMeasurement) -> None:
         """Take a measurement (repeated ones, with the same timestamp, change nothing)."""
         if self.time is None:
-            self.time, self.measured = measurement.time, measurement.displacement.copy()
+            self.time, self.position = measurement.time, measurement.displacement.copy()
             return
         dt = measurement.time - self.time
         if dt <= 0.0:
             return
-        raw = (measurement.displacement - self.measured) / dt
-        self.velocity += (1.0 - math.exp(-dt / self.time_constant)) * (raw - self.velocity)
-        self.time, self.measured = measurement.time, measurement.displacement.copy()
+        alpha = 1.0 - math.exp(-dt / self.time_constant)
+        beta = alpha * alpha / (2.0 - alpha)
+        predicted = self.position + self.velocity * dt
+        surprise = measurement.displacement - predicted
+        self.position = predicted + alpha * surprise
+        self.velocity = self.velocity + (beta / dt) * surprise
+        self.time = measurement.time
 
     @property
     def rate(self) -> np.ndarray:
@@ -56,7 +61,7 @@ class ObjectEstimate:
         """Estimated displacement at time t [m]."""
         if self.time is None:
             return np.zeros(3)
-        return np.asarray(self.measured + self.rate * (t - self.time))
+        return np.asarray(self.position + self.rate * (t - self.time))
 
     def age(self, t: float) -> float:
         """Age of the newest measurement at time t [s] (0 before the first)."""
