@@ -508,8 +508,9 @@ class ImpedanceConfig(Model):
     + ‖M/T0² (ʳx_d(k+i+1) − 2 ʳx_d(k+i) + ʳx_d(k+i−1))‖², eq. (1)-(3), for i = 0..n.
     ʳx_e is the modification of explicit force control (the §3 controller's desired pose
     relative to the reference, its own prediction for the future); ʳx_d is commanded, and
-    f_d = f_nominal + C⁻¹ (ʳx_d − ʳx_e). K = 1, D = M = 0 is explicit force control; K = 1 in
-    the static case leaves f_d unbiased. Order (x, y, z, α, β, γ), reference frame.
+    f_d,j = f_nominal,j + (ʳx_d,j − ʳx_e,j) / C_jj with the assumed compliance C at the tcp.
+    K = 1, D = M = 0 is explicit force control; K = 1 in the static case leaves f_d unbiased.
+    Order (x, y, z, α, β, γ), reference frame.
     """
 
     enabled: bool = Field(False, description="adapt x_d and f_d by eq. (1)-(3)")

@@ -171,7 +171,10 @@ class ForceController:
             else None
         )
         self.impedance_horizon = imp.horizon_cycles
-        self.K_tcp = np.linalg.inv(self.C)  # §2.2: f_d from ʳx_d with the assumed stiffness
+        # §2.2: f_d from ʳx_d with the assumed stiffness of each DOF alone (the others free of
+        # load), 1/C_jj: what moving one DOF of the desired pose changes of its force. The
+        # inverse of the coupled C would hold the other DOFs, which point contact does not.
+        self.K_tcp = np.diag(1.0 / np.diag(self.C))
         moves_in_contact = any(m.start + m.duration > reference.start for m in config.task.moves)
         self.moving_reference = (
             self.tracking is not None or moves_in_contact or self.impedance is not None
