@@ -225,7 +225,9 @@ def tradeoff_figure(summary: dict[str, Any], x_metric: str, y_metric: str) -> Fi
         axes.set_xlabel(METRIC_LABELS.get(x_metric, x_metric))
         axes.set_ylabel(METRIC_LABELS.get(y_metric, y_metric))
         axes.grid(True, color="0.88", linewidth=0.8)
-        axes.set_title(f"{summary['name']}: {y_metric} against {x_metric}", fontsize=10.0)
+        y_label = METRIC_LABELS.get(y_metric, y_metric)
+        x_label = METRIC_LABELS.get(x_metric, x_metric)
+        axes.set_title(f"{summary['name']}: {y_label} against {x_label}", fontsize=10.0)
         figure.legend(
             *axes.get_legend_handles_labels(), loc="outside lower center", ncols=1, frameon=False
         )

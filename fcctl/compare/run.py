@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import math
 import shutil
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -295,12 +295,14 @@ def comparison_summary(
         "variants": [{"name": v.name, "title": v.title} for v in spec.variants],
         "table": {"columns": columns, "rows": rows},
         "results": results,
-        "contrasts": [contrast(spec, results, c.name, c.a, c.b) for c in spec.contrasts],
+        "contrasts": [
+            contrast(results, c.metrics or spec.metrics, c.name, c.a, c.b) for c in spec.contrasts
+        ],
     }
 
 
 def contrast(
-    spec: CompareSpec, results: list[dict[str, Any]], name: str, a: str, b: str
+    results: list[dict[str, Any]], metrics: Sequence[str], name: str, a: str, b: str
 ) -> dict[str, Any]:
     """Which of variants a and b is better on each metric at each axis value.
 
@@ -314,7 +316,7 @@ def contrast(
         by_value.setdefault(key, {})[result["variant"]] = result
     per_metric: dict[str, list[dict[str, Any]]] = {}
     wins = {"a": 0, "b": 0, "tie": 0}
-    for metric in spec.metrics:
+    for metric in metrics:
         rows = []
         for key, variants in by_value.items():
             va = _value(variants.get(a), metric)

@@ -68,6 +68,9 @@ class ContrastSpec(Model):
     name: Annotated[str, Field(min_length=1)]
     a: str
     b: str
+    metrics: Annotated[list[str], Field(min_length=1)] | None = Field(
+        None, description="the metrics compared; default: all of the spec's"
+    )
 
 
 class FiguresSpec(Model):
@@ -119,6 +122,11 @@ class CompareSpec(Model):
                     )
             if contrast.a == contrast.b:
                 raise ValueError(f"contrast {contrast.name!r} compares a variant with itself")
+            for metric in contrast.metrics or ():
+                if metric not in self.metrics:
+                    raise ValueError(
+                        f"contrast {contrast.name!r}: metric {metric!r} is not in metrics"
+                    )
         if len(set(self.metrics)) != len(self.metrics):
             raise ValueError("a metric is listed twice")
         if self.axis is not None:

@@ -42,6 +42,9 @@ SIGNALS = {
     "interface": ("age of the segment the robot executes (§2)", "segment age [ms]"),
 }
 
+#: Legend text of the dotted ʳx_e lines (one entry for all curves).
+EXPLICIT_LABEL = "dotted, same colour: ʳx_e, the modification of explicit force control"
+
 COLORS: tuple[str, ...] = (
     "tab:blue",
     "tab:orange",
@@ -189,7 +192,7 @@ def time_series_figure(
         widths = np.linspace(2.2, 1.0, max(2, len(curves)))
         for axes, name in zip(panels, signals, strict=True):
             panel_title, ylabel = SIGNALS[name]
-            drawn_desired = False
+            drawn_desired = drawn_explicit = False
             for k, (label, s) in enumerate(curves):
                 color = COLORS[k % len(COLORS)]
                 style = {"color": color, "linewidth": widths[k], "label": label}
@@ -217,8 +220,9 @@ def time_series_figure(
                             color=color,
                             linestyle=":",
                             linewidth=1.0,
-                            label=f"{label}: ʳx_e (explicit)",
+                            label="_nolegend_" if drawn_explicit else EXPLICIT_LABEL,
                         )
+                        drawn_explicit = True
                 elif name == "tracking" and s.tracking_error is not None:
                     axes.plot(s.controller_time, 1e3 * s.tracking_error, **style)
                 elif name == "interface" and s.segment_age is not None:
