@@ -29,7 +29,10 @@ metrics:
   - force_error_rms_N
   - saturated_readings             # the sensor must not saturate at 1 kN
 contrasts:
-  - {name: feed-forward on a PD servo, a: "PD, feed-forward", b: "PD, none"}
+  - name: feed-forward on a PD servo
+    a: PD, feed-forward
+    b: PD, none
+    metrics: [pose_error_final_mm, normal_force_final_error, force_error_rms_N]
 keep: runs
 figures:
   time_series: [pose_error, normal_force]

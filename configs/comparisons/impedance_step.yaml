@@ -32,7 +32,7 @@ variants:
       controller.impedance.damping: [0, 0, 0.1, 0, 0, 0]
       controller.impedance.inertia: [0, 0, 0.01, 0, 0, 0]
   - name: K=1.5
-    label: "K = 1.5 (stiffer than the force asks: less path, less force)"
+    label: K = 1.5
     overrides: {controller.impedance.enabled: true, controller.impedance.stiffness: [1, 1, 1.5, 1, 1, 1]}
   - name: K=3
     label: K = 3

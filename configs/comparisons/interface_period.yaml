@@ -32,11 +32,19 @@ metrics:
   - force_error_rms_N              # RMS of f − f_d in the hold (from 1 s after the ramp)
   - force_error_rms_contact_N      # RMS of f − f_d(t) from contact on (ramp included)
   - overshoot                      # largest force / desired − 1 (at contact: the impact)
+  - overshoot_after_ramp           # the same of the 10 ms average after the ramp (the controller's)
   - settling_time_s                # from contact until within ±5 % for good
   - peak_normal_force_N
-contrasts:
-  - {name: compliant sensor, a: "predictive, compliant sensor", b: "direct, compliant sensor"}
-  - {name: stiff sensor, a: "predictive, stiff sensor", b: "direct, stiff sensor"}
+contrasts:   # overshoot_after_ramp left out: a force that never reaches f_d has a negative one
+  - name: compliant sensor
+    a: predictive, compliant sensor
+    b: direct, compliant sensor
+    metrics: &compared
+      [force_error_rms_N, force_error_rms_contact_N, overshoot, settling_time_s, peak_normal_force_N]
+  - name: stiff sensor
+    a: predictive, stiff sensor
+    b: direct, stiff sensor
+    metrics: *compared
 keep: runs
 figures:
   time_series: [normal_force]

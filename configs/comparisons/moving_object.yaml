@@ -60,4 +60,9 @@ keep: runs
 figures:
   time_series: [normal_force, tracking]
   time_series_at: 0.06
+  time_series_variants:              # the last one drawn on top
+    - held, constant
+    - direct hold, constant
+    - extrapolated, stop-and-go
+    - extrapolated, constant
   time_window: [1.5, 5.0]

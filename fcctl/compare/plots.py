@@ -33,6 +33,7 @@ METRIC_LABELS = {
     "force_error_rms_contact_N": "force error RMS from contact [N]",
     "force_error_max_N": "largest force error, hold [N]",
     "overshoot": "overshoot at contact [-]",
+    "overshoot_after_ramp": "overshoot after the ramp [-]",
     "settling_time_s": "settling time (±5 %) [s]",
     "peak_normal_force_N": "peak contact force [N]",
     "pose_error_final_mm": "pose error x_a − x_d [mm]",
@@ -41,6 +42,10 @@ METRIC_LABELS = {
     "normal_force_final_error": "force error, last 2 s [-]",
     "tool_slip_mm": "tool slip on the object [mm]",
     "tracking_error_rms_mm": "tracking error RMS [mm]",
+    "impedance_force_bias": "adapted f_d / nominal − 1, last 2 s [-]",
+    "interface.packets_lost": "packets lost [-]",
+    "interface.starved_ticks": "robot ticks past the segment's end [-]",
+    "saturated_readings": "saturated sensor readings [-]",
 }
 
 
@@ -156,7 +161,7 @@ def metrics_figure(summary: dict[str, Any]) -> Figure:
             panel.grid(True, color="0.88", linewidth=0.8)
             if missing:
                 panel.set_title(
-                    f"{missing} run(s) without a value (failed / never settled)",
+                    f"{missing} run(s) without a value (failed, never settled, or n/a)",
                     fontsize=8.0,
                     color="tab:red",
                 )
@@ -180,7 +185,12 @@ def comparison_time_figure(
     if axis and at is None:
         at = axis["values"][0]
     curves = []
-    for variant in summary["variants"]:
+    chosen = figures.get("time_series_variants")  # in this order (the last drawn on top)
+    variants = summary["variants"]
+    if chosen:
+        by_name = {v["name"]: v for v in variants}
+        variants = [by_name[name] for name in chosen]
+    for variant in variants:
         for result in summary["results"]:
             if result["variant"] != variant["name"] or (axis and result["value"] != at):
                 continue

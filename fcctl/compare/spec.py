@@ -83,6 +83,9 @@ class FiguresSpec(Model):
     time_series_at: Any | None = Field(
         None, description="axis value of the time series; default: the first value"
     )
+    time_series_variants: list[str] | None = Field(
+        None, description="the variants drawn in the time series; default: all"
+    )
     time_window: tuple[float, float] | None = Field(
         None, description="time range of the time series [s]; default: the whole run"
     )
@@ -136,6 +139,9 @@ class CompareSpec(Model):
             texts = [repr(v) for v in self.axis.values]
             if len(set(texts)) != len(texts):
                 raise ValueError("an axis value is listed twice")
+        for variant in self.figures.time_series_variants or ():
+            if variant not in names:
+                raise ValueError(f"figures.time_series_variants: no variant named {variant!r}")
         at = self.figures.time_series_at
         if at is not None and (self.axis is None or at not in self.axis.values):
             raise ValueError("figures.time_series_at must be one of the axis values")

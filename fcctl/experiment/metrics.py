@@ -174,9 +174,11 @@ def _transient_metrics(
     """Force after contact against the desired one: settling, error with the ramp, worst error.
 
     settling_time_s: from contact until the force, averaged over 10 ms, stays within ±5 % of
-    the desired force to the end (None if it does not). force_error_rms_contact_N: RMS of
-    f − f_d(t) from contact to the end, f_d(t) the configured force with its ramp (the
-    nominal: the same for every controller and for the §2.2 adaptation).
+    the desired force to the end (None if it does not). overshoot_after_ramp: the largest
+    10 ms average after the ramp, relative to the desired force, minus 1.
+    force_error_rms_contact_N: RMS of f − f_d(t) from contact to the end, f_d(t) the
+    configured force with its ramp (the nominal: the same for every controller and for the
+    §2.2 adaptation).
     """
     t_p = record.plant_time
     step = config.plant.step
@@ -197,8 +199,14 @@ def _transient_metrics(
     nominal = desired_normal * share
     error = force[after] - np.broadcast_to(nominal, force.shape)[after]
     hold = t_p >= contact_time + ramp + SETTLE_TIME
+    after_ramp = t_p >= contact_time + ramp
     return {
         "settling_time_s": settled,
+        # The controller's own overshoot: the 10 ms average after the ramp (the impact at
+        # contact, which `overshoot` includes, is over by then).
+        "overshoot_after_ramp": (
+            float(smooth[after_ramp].max() / desired_normal - 1.0) if np.any(after_ramp) else None
+        ),
         "force_error_rms_contact_N": float(np.sqrt(np.mean(error**2))) if len(error) else None,
         "force_error_max_N": (
             float(np.abs(force[hold] - desired_normal).max()) if np.any(hold) else None
