@@ -1,17 +1,17 @@
 """Compensation of the evasive motion of an asymmetrically arranged sensor, paper §4.2-§4.4.
 
-All three revise the desired pose T_d computed by (7) before it is smoothed and sent. Poses
-are compared with the reference pose T_r in the reference frame: φd − φr is the rotation
-vector of R_rᵀ R_d, xd − xr the position of T_d in the frame of T_r. The band factors use
-the norm of the vector quantities (rotation error, lateral deflection), so the revision does
-not depend on the axes chosen. Stages are cumulative: 4.2 = (28), 4.3 = (28) + (29),
-4.4 = (30) + (29).
+All three revise the desired pose T_d computed by (7) before it is sent, as the paper writes
+them: on its deviation from the reference pose T_r in the reference frame, φd − φr (the
+rotation vector of R_rᵀ R_d) and xd − xr (the position of T_d in the frame of T_r); see
+`fcctl.control.reference.deviation` and `displaced`. The band
+factors use the norm of the vector quantities (rotation error, lateral deflection), so the
+revision does not depend on the axes chosen. Stages are cumulative: 4.2 = (28),
+4.3 = (28) + (29), 4.4 = (30) + (29).
 """
 
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
 
 def band(distance: float, width: float) -> float | None:
@@ -20,24 +20,16 @@ def band(distance: float, width: float) -> float | None:
 
 
 def inhibit_rotation(
-    T_w_d: pin.SE3, T_w_r: pin.SE3, delta: float, rotation_error: float, phi1: float
-) -> pin.SE3:
-    """(28): φd := φr + (φd − φr)·(1 − δ·(1 − |ᵃφ_a' − φ0|/φ1)) for |ᵃφ_a' − φ0| < φ1."""
+    dphi: np.ndarray, delta: float, rotation_error: float, phi1: float
+) -> np.ndarray:
+    """(28): φd − φr := (φd − φr)·(1 − δ·(1 − |ᵃφ_a' − φ0|/φ1)) for |ᵃφ_a' − φ0| < φ1."""
     b = band(rotation_error, phi1)
-    if b is None:
-        return T_w_d
-    dphi = pin.log3(T_w_r.rotation.T @ T_w_d.rotation) * (1.0 - delta * b)
-    return pin.SE3(T_w_r.rotation @ pin.exp3(dphi), T_w_d.translation.copy())
+    return dphi if b is None else dphi * (1.0 - delta * b)
 
 
 def nominal_orientation(
-    T_w_d: pin.SE3,
-    T_w_r: pin.SE3,
-    delta: float,
-    rotation_error: float,
-    phi1: float,
-    rotation_tcp_ref: np.ndarray,
-) -> pin.SE3:
+    dphi: np.ndarray, delta: float, rotation_error: float, phi1: float, rotation_tcp_ref: np.ndarray
+) -> np.ndarray:
     """(30): (28) and, in point-surface contact, a further turn by −ᵃφ_a'·δ·(1 − |…|/φ1), so
     that the real (deflected) tcp reaches the reference orientation, not the nominal one.
 
@@ -46,21 +38,14 @@ def nominal_orientation(
     """
     b = band(rotation_error, phi1)
     if b is None:
-        return T_w_d
-    dphi = pin.log3(T_w_r.rotation.T @ T_w_d.rotation) * (1.0 - delta * b)
-    dphi = dphi - rotation_tcp_ref * (delta * b)
-    return pin.SE3(T_w_r.rotation @ pin.exp3(dphi), T_w_d.translation.copy())
+        return dphi
+    return dphi * (1.0 - delta * b) - rotation_tcp_ref * (delta * b)
 
 
 def inhibit_translation(
-    T_w_d: pin.SE3,
-    T_w_r: pin.SE3,
-    delta: float,
-    lateral_deflection: float,
-    x1: float,
-    pressing_ref: np.ndarray,
-) -> pin.SE3:
-    """(29): xd := xr + (xd − xr)·(1 − δ·(1 − √(sx² + sy²)/x1)) for √(sx² + sy²) < x1.
+    dp: np.ndarray, delta: float, lateral_deflection: float, x1: float, pressing_ref: np.ndarray
+) -> np.ndarray:
+    """(29): xd − xr := (xd − xr)·(1 − δ·(1 − √(sx² + sy²)/x1)) for √(sx² + sy²) < x1.
 
     The revised components are those across the pressing direction (x and y when pressing
     along z, as in the paper); the component along it stays with the force control.
@@ -72,9 +57,6 @@ def inhibit_translation(
     """
     b = band(lateral_deflection, x1)
     if b is None:
-        return T_w_d
-    R_r = T_w_r.rotation
-    dp = R_r.T @ (T_w_d.translation - T_w_r.translation)
+        return dp
     along = float(dp @ pressing_ref) * pressing_ref
-    dp = along + (dp - along) * (1.0 - delta * b)
-    return pin.SE3(T_w_d.rotation.copy(), T_w_r.translation + R_r @ dp)
+    return along + (dp - along) * (1.0 - delta * b)

@@ -19,6 +19,7 @@ the baseline instead: the force error turns into motion increments (fcctl.contro
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -86,6 +87,7 @@ class ForceController:
         self.reference = reference
         self.period = config.interface.period
         self.horizon = config.interface.horizon_cycles
+        self.knot_offsets = self.period * np.arange(1, self.horizon + 1)  # knot i at t + (i+1)T0
         self.T_s_a = mount.T_s_a
         self.T_a_s = mount.T_s_a.inverse()
         self.X_a_s_wrench = wrench_transform(self.T_a_s)
@@ -113,7 +115,11 @@ class ForceController:
         self.torque_noise = torque_noise(
             self.K_s, np.array(sensor.noise_std), np.array(sensor.quantization), mount.T_s_a
         )
-        self.detector: PointSurfaceDetector | None = None  # created at contact
+        # Built here, not at the first contact: it imports filterpy (and scipy.stats, 0.6 s),
+        # which must not land in a controller cycle. It runs from the first contact on.
+        self.detector = PointSurfaceDetector(
+            self.detection_config, self.C_tcp, self.torque_noise, self.period
+        )
         # Inputs of (28)-(30), low-passed like the torque of the detection (see band_inputs);
         # (30) in particular turns the tool back by the static part of ᵃφ_a': fed back raw,
         # the tool's own ringing is amplified (a 50 Hz oscillation of ±80 N).
@@ -223,28 +229,31 @@ class ForceController:
         self, wrench_tcp: np.ndarray, T_a_ap: pin.SE3, T_w_a: pin.SE3, T_w_r: pin.SE3
     ) -> Detection:
         """§4.1 on this cycle's measurement (the detector starts at the first contact)."""
-        if self.detector is None:
-            self.detector = PointSurfaceDetector(
-                self.detection_config, self.C_tcp, self.torque_noise, self.period
-            )
         real_ref = pin.log3(T_w_r.rotation.T @ T_w_a.rotation @ T_a_ap.rotation)
         return self.detector.update(
             wrench_tcp, T_a_ap.translation, pin.log3(T_a_ap.rotation), real_ref
         )
 
     def band_inputs(
-        self, detection: Detection, deflection: np.ndarray, rotation_tcp: np.ndarray
+        self,
+        detection: Detection,
+        deflection: np.ndarray,
+        rotation_tcp: np.ndarray,
+        T_w_r: pin.SE3,
+        T_w_a: pin.SE3,
     ) -> tuple[float, float, np.ndarray]:
         """Low-passed inputs of (28)-(30): |ᵃφ_a' − φ0|, the lateral sensor deflection
-        √(sx² + sy²) and ᵃφ_a'. The revisions act on the commanded pose every cycle, so the
-        noise of these readings would go straight into the command (10 µrad against φ1 =
-        0.2 mrad, 1.4 µm against x1 = 20 µm) and shake the tool on the stiff contact near its
-        47 Hz mode; filtered like the torque of the detection, they carry what persists."""
+        √(sx² + sy²) and ᵃφ_a' (in reference axes). The revisions act on the commanded pose
+        every cycle, so the noise of these readings would go straight into the command
+        (10 µrad against φ1 = 0.2 mrad, 1.4 µm against x1 = 20 µm) and shake the tool on the
+        stiff contact near its 47 Hz mode; filtered like the torque of the detection, they
+        carry what persists."""
         p_s = deflection[:3]
         lateral = p_s - float(p_s @ self.pressing_sensor) * self.pressing_sensor
-        raw = np.concatenate(
-            ([detection.rotation_error, float(np.linalg.norm(lateral))], rotation_tcp)
-        )
+        raw = np.empty(5)
+        raw[0] = detection.rotation_error
+        raw[1] = math.sqrt(float(lateral @ lateral))
+        raw[2:] = T_w_r.rotation.T @ (T_w_a.rotation @ rotation_tcp)
         if self.band_state is None:
             self.band_state = raw
         else:
@@ -252,29 +261,31 @@ class ForceController:
         state = self.band_state
         return float(state[0]), float(state[1]), state[2:]
 
+    def compensate_deviation(
+        self, x: np.ndarray, delta: float, bands: tuple[float, float, np.ndarray]
+    ) -> np.ndarray:
+        """The configured stage's revision (28), (29), (30) of a deviation ʳx = (xd − xr,
+        φd − φr) from the reference pose."""
+        if self.stage == "none":
+            return x
+        cfg = self.detection_config
+        error, lateral, rotation_ref = bands
+        dp, dphi = x[:3], x[3:]
+        if self.stage == "4.4":
+            dphi = nominal_orientation(dphi, delta, error, cfg.phi1, rotation_ref)  # (30)
+        else:
+            dphi = inhibit_rotation(dphi, delta, error, cfg.phi1)  # (28)
+        if self.stage in ("4.3", "4.4"):
+            dp = inhibit_translation(dp, delta, lateral, cfg.x1, self.pressing_tcp)  # (29)
+        return np.concatenate((dp, dphi))
+
     def compensate(
-        self,
-        T_w_d: pin.SE3,
-        T_w_r: pin.SE3,
-        T_w_a: pin.SE3,
-        delta: float,
-        bands: tuple[float, float, np.ndarray],
+        self, T_w_d: pin.SE3, T_w_r: pin.SE3, delta: float, bands: tuple[float, float, np.ndarray]
     ) -> pin.SE3:
-        """The configured stage's revision of the desired pose: (28), (29), (30)."""
+        """`compensate_deviation` on a pose."""
         if self.stage == "none":
             return T_w_d
-        cfg = self.detection_config
-        error, lateral, rotation_tcp = bands
-        if self.stage == "4.4":
-            rotation_ref = T_w_r.rotation.T @ T_w_a.rotation @ rotation_tcp  # ᵃφ_a', ref. axes
-            T_w_d = nominal_orientation(T_w_d, T_w_r, delta, error, cfg.phi1, rotation_ref)  # (30)
-        else:
-            T_w_d = inhibit_rotation(T_w_d, T_w_r, delta, error, cfg.phi1)  # (28)
-        if self.stage in ("4.3", "4.4"):
-            T_w_d = inhibit_translation(
-                T_w_d, T_w_r, delta, lateral, cfg.x1, self.pressing_tcp
-            )  # (29)
-        return T_w_d
+        return displaced(T_w_r, self.compensate_deviation(deviation(T_w_r, T_w_d), delta, bands))
 
     def moving_reference_now(self, t: float) -> MovingReference:
         """x_r as known in this cycle: the path (approach held from contact on), moved with
@@ -293,7 +304,7 @@ class ForceController:
         raw: pin.SE3,
         w_d: np.ndarray,
         T_w_a: pin.SE3,
-        compensated: Callable[[pin.SE3], pin.SE3],
+        compensated: Callable[[np.ndarray], np.ndarray],
     ) -> tuple[pin.SE3, Sequence[pin.SE3], np.ndarray, np.ndarray | None, np.ndarray | None]:
         """Desired pose and segment against a moving reference (§2, §2.2).
 
@@ -310,8 +321,8 @@ class ForceController:
         """
         previous = self.deviation if self.deviation is not None else np.zeros(6)
         smoothed = previous + self.gain * (deviation(T_w_r, raw) - previous)
-        explicit = deviation(T_w_r, compensated(displaced(T_w_r, smoothed)))
-        target = deviation(T_w_r, compensated(raw))
+        explicit = compensated(smoothed)
+        target = compensated(deviation(T_w_r, raw))
         self.deviation = explicit
         period, keep = self.period, self.keep
         if self.impedance is not None:
@@ -372,7 +383,12 @@ class ForceController:
         if self.tracking is not None and measurement is not None:
             self.tracking.update(measurement)
         frame = self.moving_reference_now(t) if self.moving_reference else None
-        T_w_r = self.reference.pose(t) if frame is None else frame.pose(t)
+        if frame is not None:
+            T_w_r = frame.pose(t)
+        elif self.phase == PHASE_CONTACT and self.T_w_r_contact is not None:
+            T_w_r = self.T_w_r_contact  # stationary object: the pose where contact was made
+        else:
+            T_w_r = self.reference.pose(t)
         if self.phase == PHASE_TARE:
             self._tare_sum += reading
             self._tare_n += 1
@@ -398,7 +414,7 @@ class ForceController:
             if frame is not None:  # from now on the approach is held
                 frame = self.moving_reference_now(t)
         nominal = explicit_out = modification_out = None
-        knot_times = t + self.period * np.arange(1, self.horizon + 1)
+        knot_times = t + self.knot_offsets
         if self.phase == PHASE_CONTACT and self.direct is not None:
             w_d = self.desired_wrench(t)
             if frame is not None:
@@ -427,10 +443,18 @@ class ForceController:
             else:
                 raw = desired_pose_all_sensed(T_w_o, T_o_d)  # (7)
             detection = self.detect(wrench_tcp, T_a_ap, T_w_a, T_w_r)
-            bands = self.band_inputs(detection, deflection, rotation_tcp)
+            bands = (
+                self.band_inputs(detection, deflection, rotation_tcp, T_w_r, T_w_a)
+                if self.stage != "none"
+                else (0.0, 0.0, np.zeros(3))
+            )
+            delta = detection.delta
 
             def compensated(T: pin.SE3) -> pin.SE3:
-                return self.compensate(T, T_w_r, T_w_a, detection.delta, bands)
+                return self.compensate(T, T_w_r, delta, bands)
+
+            def compensated_deviation(x: np.ndarray) -> np.ndarray:
+                return self.compensate_deviation(x, delta, bands)
 
             # (28)-(30) revise the commanded desired pose, i.e. the smoothed one: they contract
             # its deviation from the reference each cycle. Applied to the raw pose instead,
@@ -446,7 +470,7 @@ class ForceController:
             else:
                 nominal = w_d
                 T_w_d, knots, w_d, explicit_out, modification_out = self.moving_contact(
-                    t, frame, T_w_r, raw, w_d, T_w_a, compensated
+                    t, frame, T_w_r, raw, w_d, T_w_a, compensated_deviation
                 )
         else:
             w_d = np.zeros(6)

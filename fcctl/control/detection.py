@@ -21,6 +21,7 @@ between controlling the orientation and dropping it. δ = condition 1 × conditi
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,8 +41,13 @@ def expected_rotation(tcp_compliance: np.ndarray, translation_tcp: np.ndarray) -
     Returns:
         φ0 [rad], tcp frame.
     """
+    return np.asarray(rotation_per_translation(tcp_compliance) @ translation_tcp)
+
+
+def rotation_per_translation(tcp_compliance: np.ndarray) -> np.ndarray:
+    """G = C_φp C_pp⁻¹ [rad/m]: φ0 = G ᵃp_a' (constant for a given compliance)."""
     C_pp, C_phi_p = tcp_compliance[:3, :3], tcp_compliance[3:, :3]
-    return np.asarray(C_phi_p @ np.linalg.solve(C_pp, translation_tcp))
+    return np.asarray(np.linalg.solve(C_pp.T, C_phi_p.T).T)
 
 
 def ramp(value: float, low: float, high: float) -> float:
@@ -85,6 +91,7 @@ class PointSurfaceDetector:
 
         self.config = config
         self.C = np.asarray(tcp_compliance)
+        self.G = rotation_per_translation(self.C)
         self.torque_threshold = np.maximum(config.torque_sigmas * torque_noise, config.torque_floor)
         kf = KalmanFilter(dim_x=3, dim_z=3)
         kf.x = np.zeros(3)
@@ -96,8 +103,10 @@ class PointSurfaceDetector:
         self.measurement_variance = config.measurement_std**2
         tau = config.torque_filter_time_constant
         self.torque_gain = 1.0 if tau == 0.0 else float(1.0 - np.exp(-period / tau))
-        self.torque = np.zeros(3)  # low-passed tcp torque [N m]
-        self.last_torque: np.ndarray | None = None  # raw tcp torque of the previous cycle
+        self.torque_list = [0.0, 0.0, 0.0]  # low-passed tcp torque [N m]
+        self.last_torque: list[float] | None = None  # raw tcp torque of the previous cycle
+        self.threshold_list = self.torque_threshold.tolist()
+        self.eye3 = np.eye(3)
 
     def update(
         self,
@@ -115,13 +124,20 @@ class PointSurfaceDetector:
                 rotation vector in the reference frame [rad] (a reading of the surface
                 orientation when the faces are in full contact).
         """
+        # Three-vectors as Python floats: at one cycle every T0, numpy's per-call overhead
+        # on them would cost more than the Kalman filter.
         cfg = self.config
-        phi0 = expected_rotation(self.C, translation_tcp)
-        error = float(np.linalg.norm(rotation_tcp - phi0))
+        phi0 = self.G @ translation_tcp  # expected_rotation, with its constant gain
+        ex, ey, ez = (rotation_tcp - phi0).tolist()
+        error = math.sqrt(ex * ex + ey * ey + ez * ez)
         # Condition 1: torque ≈ 0 against the noise, and ᵃφ_a' within φ1 of φ0. The torque is
         # low-passed: what persists is the contact's, the ringing of the tool is not.
-        self.torque += self.torque_gain * (wrench_tcp[3:] - self.torque)
-        torque_ratio = float(np.max(np.abs(self.torque) / self.torque_threshold))
+        torque = wrench_tcp[3:].tolist()
+        gain, threshold = self.torque_gain, self.threshold_list
+        self.torque_list = [
+            f + gain * (m - f) for f, m in zip(self.torque_list, torque, strict=True)
+        ]
+        torque_ratio = max(abs(f) / h for f, h in zip(self.torque_list, threshold, strict=True))
         no_torque = 1.0 - ramp(torque_ratio, 1.0, 2.0)
         condition_torque = no_torque if error < cfg.phi1 else 0.0
         # Condition 2: the tcp orientation reads the surface only when a clear torque (beyond
@@ -129,17 +145,23 @@ class PointSurfaceDetector:
         # reading grows with that torque.
         # Only a quasi-static tool makes the model (17)-(24) hold: a torque that changes by
         # more than the noise band within a cycle is the tool ringing (an impact), no reading.
-        previous = wrench_tcp[3:] if self.last_torque is None else self.last_torque
-        change = float(np.max(np.abs(wrench_tcp[3:] - previous) / self.torque_threshold))
-        self.last_torque = wrench_tcp[3:].copy()
+        previous = torque if self.last_torque is None else self.last_torque
+        change = max(abs(m - p) / h for m, p, h in zip(torque, previous, threshold, strict=True))
+        self.last_torque = torque
         quasi_static = 1.0 - ramp(change, 0.5, 1.0)
         kf = self.kf
         kf.predict()
         full_contact = ramp(torque_ratio, 2.0, 4.0) * quasi_static
         if full_contact > 0.0:
-            kf.update(tcp_rotation_ref, R=np.eye(3) * self.measurement_variance / full_contact)
-        std = float(np.sqrt(np.max(np.linalg.eigvalsh(kf.P))))
-        deviation = float(np.max(np.abs(np.asarray(kf.x).ravel() - tcp_rotation_ref)))
+            kf.update(tcp_rotation_ref, R=self.eye3 * (self.measurement_variance / full_contact))
+        # F = H = I with isotropic P0, Q and R keep P a multiple of I: its diagonal holds the
+        # eigenvalues (an eigen-decomposition per cycle would cost more than the filter).
+        P = kf.P
+        std = math.sqrt(max(P[0, 0], P[1, 1], P[2, 2]))
+        estimate = np.asarray(kf.x, dtype=float).ravel()
+        deviation = max(
+            abs(e - r) for e, r in zip(estimate.tolist(), tcp_rotation_ref.tolist(), strict=True)
+        )
         if cfg.orientation_check:
             condition_orientation = max(
                 ramp(std, *cfg.uncertain_std), ramp(deviation, *cfg.deviation)
@@ -152,7 +174,7 @@ class PointSurfaceDetector:
             condition_orientation=condition_orientation,
             phi0=phi0,
             rotation_error=error,
-            object_rotation=np.asarray(kf.x, dtype=float).ravel().copy(),
+            object_rotation=estimate.copy(),
             object_rotation_std=std,
         )
 

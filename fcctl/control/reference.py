@@ -91,13 +91,10 @@ class MovingReference:
 
 def deviation(T_w_r: pin.SE3, T_w_d: pin.SE3) -> np.ndarray:
     """ʳx: the pose T_w_d relative to T_w_r, reference frame: (p [m], log₃ R [rad])."""
-    R_r = T_w_r.rotation
-    return np.concatenate(
-        (R_r.T @ (T_w_d.translation - T_w_r.translation), pin.log3(R_r.T @ T_w_d.rotation))
-    )
+    relative = T_w_r.actInv(T_w_d)  # T_w_r⁻¹ T_w_d, in C++
+    return np.concatenate((relative.translation, pin.log3(relative.rotation)))
 
 
 def displaced(T_w_r: pin.SE3, modification: np.ndarray) -> pin.SE3:
     """The pose with deviation `modification` (p, φ) from T_w_r (inverse of `deviation`)."""
-    R_r = T_w_r.rotation
-    return pin.SE3(R_r @ pin.exp3(modification[3:]), T_w_r.translation + R_r @ modification[:3])
+    return T_w_r * pin.SE3(pin.exp3(modification[3:]), modification[:3])

@@ -138,38 +138,39 @@ def test_the_ringing_after_an_impact_is_no_reading_of_the_surface() -> None:
     assert result.delta == 1.0
 
 
-T_R = pin.SE3(pin.exp3(np.array([0.0, 1.5707963, 0.0])), np.array([1.85, 0.0, 0.45]))
-T_D = T_R * pin.SE3(pin.exp3(np.array([0.001, 0.05, -0.002])), np.array([3e-3, 1e-3, 4e-4]))
-
-
-def _relative(T: pin.SE3) -> tuple[np.ndarray, np.ndarray]:
-    return (
-        T_R.rotation.T @ (T.translation - T_R.translation),
-        pin.log3(T_R.rotation.T @ T.rotation),
-    )
+DP = np.array([3e-3, 1e-3, 4e-4])  # xd − xr [m]
+DPHI = np.array([0.001, 0.05, -0.002])  # φd − φr [rad]
 
 
 def test_eq28_inhibits_the_rotation_inside_the_band() -> None:
-    _, dphi = _relative(T_D)
-    held = inhibit_rotation(T_D, T_R, delta=1.0, rotation_error=0.0, phi1=2e-4)
-    np.testing.assert_allclose(_relative(held)[1], 0.0, atol=1e-15)
-    half = inhibit_rotation(T_D, T_R, delta=1.0, rotation_error=1e-4, phi1=2e-4)
-    np.testing.assert_allclose(_relative(half)[1], 0.5 * dphi, atol=1e-15)
-    assert inhibit_rotation(T_D, T_R, delta=0.0, rotation_error=0.0, phi1=2e-4).isApprox(T_D)
-    assert inhibit_rotation(T_D, T_R, delta=1.0, rotation_error=3e-4, phi1=2e-4) is T_D
-    np.testing.assert_allclose(held.translation, T_D.translation)
+    np.testing.assert_allclose(inhibit_rotation(DPHI, 1.0, 0.0, 2e-4), 0.0, atol=1e-15)
+    np.testing.assert_allclose(inhibit_rotation(DPHI, 1.0, 1e-4, 2e-4), 0.5 * DPHI)
+    np.testing.assert_array_equal(inhibit_rotation(DPHI, 0.0, 0.0, 2e-4), DPHI)
+    assert inhibit_rotation(DPHI, 1.0, 3e-4, 2e-4) is DPHI  # outside the band: unchanged
 
 
 def test_eq30_turns_the_tool_back_by_its_deflection() -> None:
     deflection = np.array([0.0, 1e-3, 0.0])
-    turned = nominal_orientation(T_D, T_R, 1.0, 0.0, 2e-4, deflection)
-    np.testing.assert_allclose(_relative(turned)[1], -deflection, atol=1e-15)
-    assert nominal_orientation(T_D, T_R, 1.0, 5e-4, 2e-4, deflection) is T_D
+    np.testing.assert_allclose(
+        nominal_orientation(DPHI, 1.0, 0.0, 2e-4, deflection), -deflection, atol=1e-15
+    )
+    half = nominal_orientation(DPHI, 1.0, 1e-4, 2e-4, deflection)
+    np.testing.assert_allclose(half, 0.5 * DPHI - 0.5 * deflection)
+    assert nominal_orientation(DPHI, 1.0, 5e-4, 2e-4, deflection) is DPHI
 
 
 def test_eq29_inhibits_the_lateral_drift_only() -> None:
-    dp, _ = _relative(T_D)
-    held = inhibit_translation(T_D, T_R, 1.0, 5e-6, 2e-5, np.array([0.0, 0.0, 1.0]))
-    np.testing.assert_allclose(_relative(held)[0], [0.25 * dp[0], 0.25 * dp[1], dp[2]], atol=1e-15)
-    assert inhibit_translation(T_D, T_R, 1.0, 3e-5, 2e-5, np.array([0.0, 0.0, 1.0])) is T_D
-    np.testing.assert_allclose(held.rotation, T_D.rotation)
+    held = inhibit_translation(DP, 1.0, 5e-6, 2e-5, np.array([0.0, 0.0, 1.0]))
+    np.testing.assert_allclose(held, [0.25 * DP[0], 0.25 * DP[1], DP[2]], atol=1e-15)
+    assert inhibit_translation(DP, 1.0, 3e-5, 2e-5, np.array([0.0, 0.0, 1.0])) is DP
+    tilted = np.array([0.0, 0.6, 0.8])  # pressing direction across two axes
+    moved = inhibit_translation(DP, 1.0, 0.0, 2e-5, tilted)
+    np.testing.assert_allclose(moved, float(DP @ tilted) * tilted, atol=1e-15)
+
+
+def test_a_revised_deviation_round_trips_to_a_pose() -> None:
+    from fcctl.control.reference import deviation, displaced
+
+    T_r = pin.SE3(pin.exp3(np.array([0.0, 1.5707963, 0.0])), np.array([1.85, 0.0, 0.45]))
+    x = np.concatenate((DP, DPHI))
+    np.testing.assert_allclose(deviation(T_r, displaced(T_r, x)), x, atol=1e-15)
