@@ -554,6 +554,11 @@ class ControllerConfig(Model):
         "full",
         description="full: (7) upper row, all 6 DOF from the sensor; point_surface: (8)-(9)",
     )
+    sensed_axes: tuple[Literal["x", "y", "z", "alpha", "beta", "gamma"], ...] = Field(
+        ("x", "y", "z", "alpha", "beta", "gamma"),
+        description="(7) lower row: tcp-frame components taken from the sensor; the others "
+        "from the programmed reference pose T_r",
+    )
     filter_time_constant: NonNegative = Field(
         0.15, description="first-order smoothing of the desired pose [s]; 0 = none"
     )
@@ -612,7 +617,9 @@ class TaskConfig(Model):
 class PlantConfig(Model):
     """Integration of the ground-truth physics."""
 
-    step: Positive = Field(0.001, description="plant and servo step [s]")
+    step: Positive = Field(
+        0.001, description="plant step = the robot's servo (and interpolation) period [s]"
+    )
     substeps: Annotated[int, Field(ge=1, le=64)] = Field(
         1, description="integration sub-steps per plant step"
     )

@@ -38,6 +38,7 @@ from fcctl.control.desired_pose import (
     desired_pose_all_sensed,
     desired_pose_point_surface,
     object_pose,
+    select_sensed,
     tcp_displacement,
 )
 from fcctl.control.detection import Detection, PointSurfaceDetector, torque_noise
@@ -102,6 +103,9 @@ class ForceController:
         )
         self.wrench_goal = np.array(ctrl.desired_wrench, dtype=float)
         self.point_surface_model = ctrl.contact_model == "point_surface"
+        axes = ("x", "y", "z", "alpha", "beta", "gamma")
+        self.sensed = np.array([a in ctrl.sensed_axes for a in axes])
+        self.unsensed = not bool(self.sensed.all())
         self.threshold = ctrl.contact_threshold
         self.ramp = ctrl.force_ramp_time
         tau = ctrl.filter_time_constant
@@ -441,7 +445,9 @@ class ForceController:
             if self.point_surface_model:
                 raw = desired_pose_point_surface(T_w_o, T_w_r, T_o_d.translation)  # (8)-(9)
             else:
-                raw = desired_pose_all_sensed(T_w_o, T_o_d)  # (7)
+                raw = desired_pose_all_sensed(T_w_o, T_o_d)  # (7), upper row
+            if self.unsensed:
+                raw = select_sensed(raw, T_w_r, self.sensed)  # (7), lower row
             detection = self.detect(wrench_tcp, T_a_ap, T_w_a, T_w_r)
             bands = (
                 self.band_inputs(detection, deflection, rotation_tcp, T_w_r, T_w_a)

@@ -177,3 +177,18 @@ def test_an_environment_term_in_the_assumed_compliance_biases_the_force() -> Non
     _, biased = measure_stage(biased_config)
     assert plain["normal_force_final_mean_N"] == pytest.approx(100.0, rel=0.02)
     assert biased["normal_force_final_mean_N"] == pytest.approx(150.0, rel=0.03)
+
+
+@pytest.mark.parametrize("axes, tilt, slide", [("[x, y, z]", False, True), ("[z]", False, False)])
+def test_components_not_sensed_come_from_the_reference(axes: str, tilt: bool, slide: bool) -> None:
+    """The lower row of (7): with the orientation taken from T_r the tilt cannot drift, and
+    with only the pressing direction sensed (a selection as in hybrid control) nothing can;
+    the force is held either way."""
+    config = load_experiment(
+        CONFIGS / "paper" / "point_surface.yaml",
+        [f"controller.sensed_axes={axes}", "task.duration=6.0"],
+    ).config
+    _, metrics = measure_stage(config)
+    assert (abs(metrics["desired_beta_drift_mrad"]) > 1.0) is tilt
+    assert (abs(metrics["desired_x_drift_mm"]) > 0.5) is slide
+    assert abs(metrics["normal_force_final_error"]) < 0.05
