@@ -20,6 +20,7 @@ from ruamel.yaml import YAML
 
 from fcctl.compare.run import SPEC_FILE, SUMMARY_FILE
 from fcctl.errors import ConfigError
+from fcctl.plots.files import save_figure
 from fcctl.plots.section2 import COLORS, read_signals, stage_log_of, time_series_figure
 
 if TYPE_CHECKING:
@@ -76,20 +77,7 @@ def plot_comparison(directory: Path) -> list[Path]:
     if tradeoff:
         figures.append((f"{name}_tradeoff", tradeoff_figure(summary, tradeoff[0], tradeoff[1])))
     for stem, figure in figures:
-        for fmt in ("png", "pdf"):
-            path = directory / f"{stem}.{fmt}"
-            try:
-                figure.savefig(
-                    path,
-                    format=fmt,
-                    dpi=150,
-                    bbox_inches="tight",
-                    pad_inches=0.05,
-                    metadata={"CreationDate": None} if fmt == "pdf" else None,
-                )
-            except OSError as exc:
-                raise ConfigError.single(str(path), f"cannot write the figure: {exc}") from None
-            written.append(path)
+        written += save_figure(figure, directory / stem)
     return written
 
 

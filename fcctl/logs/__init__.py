@@ -5,7 +5,7 @@ topic in bulk (`fcctl.logs.cdr`); `read_stage` reads it back with rosbags. `type
 ROS 2 Humble typestore with fcctl's `ControllerState` message registered.
 """
 
-from fcctl.logs.bag import TOPICS, Topic, read_stage, read_topic, write_stage
+from fcctl.logs.bag import TOPICS, Topic, pose_rows, read_stage, read_topic, write_stage
 from fcctl.logs.cdr import CdrLayout, EncodedMessages
 from fcctl.logs.errors import LogError
 from fcctl.logs.types import CONTROLLER_STATE, typestore
@@ -17,6 +17,7 @@ __all__ = [
     "EncodedMessages",
     "LogError",
     "Topic",
+    "pose_rows",
     "read_stage",
     "read_topic",
     "typestore",

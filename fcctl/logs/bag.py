@@ -736,6 +736,11 @@ def _rows(rows: Sequence[Any], *shape: int) -> np.ndarray:
     return np.array(rows, dtype=np.float64).reshape(-1, *shape)
 
 
+def pose_rows(messages: Sequence[Any]) -> np.ndarray:
+    """(x, y, z, qx, qy, qz, qw) rows of PoseStamped messages, shape (n, 7)."""
+    return _rows([_pose_row(m.pose) for m in messages], 7)
+
+
 def _pose_row(pose: Any) -> tuple[float, ...]:
     p, q = pose.position, pose.orientation
     return (p.x, p.y, p.z, q.x, q.y, q.z, q.w)

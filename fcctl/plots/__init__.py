@@ -26,6 +26,7 @@ from fcctl.plots.figures import (
     position_figure,
     stage_label,
 )
+from fcctl.plots.files import FORMATS, save_figure
 from fcctl.plots.run import RunLogs, StageLog, read_run
 
 if TYPE_CHECKING:
@@ -49,13 +50,10 @@ __all__ = [
 ]
 
 #: File formats every figure is written in.
-FORMATS = ("png", "pdf")
 #: A directory holding this file is a sweep, not a run.
 SWEEP_FILE = "sweep.yaml"
 #: A directory holding this file is a comparison (`fcctl compare`).
 COMPARE_FILE = "compare.yaml"
-
-_PNG_DPI = 150
 
 
 def plot_run(run_dir: Path) -> list[Path]:
@@ -90,21 +88,7 @@ def plot_run(run_dir: Path) -> list[Path]:
         *_section2_figures(run),
     ]
     for stem, figure in figures:
-        for fmt in FORMATS:
-            path = run_dir / f"{stem}.{fmt}"
-            try:
-                figure.savefig(
-                    path,
-                    format=fmt,
-                    dpi=_PNG_DPI,
-                    bbox_inches="tight",
-                    pad_inches=0.05,
-                    # no creation date: the same logs give the same PDF
-                    metadata={"CreationDate": None} if fmt == "pdf" else None,
-                )
-            except OSError as exc:
-                raise ConfigError.single(str(path), f"cannot write the figure: {exc}") from None
-            written.append(path)
+        written += save_figure(figure, run_dir / stem)
     return written
 
 

@@ -20,7 +20,7 @@ from fcctl.config.models import STAGES
 from fcctl.errors import ConfigError
 from fcctl.experiment.record import COMPLETE, FAILED, INTERRUPTED
 from fcctl.experiment.run_dir import CONFIG, SUMMARY
-from fcctl.logs import LogError, read_topic
+from fcctl.logs import LogError, pose_rows, read_topic
 
 #: Statuses a stage log can be marked with in its directory name (`run_dir.log_name`).
 MARKED_STATUSES = (FAILED, INTERRUPTED)
@@ -178,7 +178,7 @@ def _read_stage_log(run_dir: Path, stage: str, entry: Any) -> StageLog:
             "reference pose, desired pose and controller state are not logged at the same "
             f"instants ({len(t_ref)}, {len(t_c)} and {len(t_state)} messages)",
         )
-    deviation = pose_deviation(_pose_rows(reference), _pose_rows(desired))
+    deviation = pose_deviation(pose_rows(reference), pose_rows(desired))
     return StageLog(
         stage=stage,
         status=status,
@@ -198,20 +198,3 @@ def _simulated_time(entry: Any) -> float | None:
     if isinstance(value, int | float) and not isinstance(value, bool) and np.isfinite(value):
         return float(value)
     return None
-
-
-def _pose_rows(messages: list[Any]) -> np.ndarray:
-    """(x, y, z, qx, qy, qz, qw) rows of PoseStamped messages."""
-    rows = [
-        (
-            m.pose.position.x,
-            m.pose.position.y,
-            m.pose.position.z,
-            m.pose.orientation.x,
-            m.pose.orientation.y,
-            m.pose.orientation.z,
-            m.pose.orientation.w,
-        )
-        for m in messages
-    ]
-    return np.array(rows, dtype=np.float64).reshape(-1, 7)

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from fcctl.errors import ConfigError
-from fcctl.logs import LogError, read_topic
+from fcctl.logs import LogError, pose_rows, read_topic
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -74,22 +74,6 @@ class StageSignals:
     segment_age: np.ndarray | None  # [s]
 
 
-def _pose_rows(messages: list[Any]) -> np.ndarray:
-    rows = [
-        (
-            m.pose.position.x,
-            m.pose.position.y,
-            m.pose.position.z,
-            m.pose.orientation.x,
-            m.pose.orientation.y,
-            m.pose.orientation.z,
-            m.pose.orientation.w,
-        )
-        for m in messages
-    ]
-    return np.array(rows, dtype=np.float64).reshape(-1, 7)
-
-
 def _optional(path: Path, topic: str) -> tuple[np.ndarray, list[Any]] | None:
     try:
         return read_topic(path, topic)
@@ -131,10 +115,10 @@ def read_signals(path: Path) -> StageSignals:
         interface = _optional(path, "/fcctl/interface/state")
     except LogError as exc:
         raise ConfigError.single(str(path), f"cannot read the stage log: {exc}") from None
-    reference_rows, desired_rows = _pose_rows(reference), _pose_rows(desired)
+    reference_rows, desired_rows = pose_rows(reference), pose_rows(desired)
     modification = pose_deviation(reference_rows, desired_rows)[:, 2]
     # x_a − x_d in the desired frame, along z; the desired frame is the reference's in contact.
-    pose_error = pose_deviation(desired_rows, _pose_rows(actual))[:, 2]
+    pose_error = pose_deviation(desired_rows, pose_rows(actual))[:, 2]
     if impedance is not None:
         desired_force = np.array([m.nominal_wrench_tcp.force.z for m in impedance[1]])
         explicit = np.array([m.explicit_modification[2] for m in impedance[1]])
@@ -144,7 +128,7 @@ def read_signals(path: Path) -> StageSignals:
     tracking_error = None
     if tracking is not None and objects is not None:
         t_o, poses = objects
-        position = _pose_rows(poses)[:, :3]
+        position = pose_rows(poses)[:, :3]
         index = np.clip(np.searchsorted(t_o, tracking[0]), 0, len(t_o) - 1)
         true = position[index] - position[0]
         estimate = np.array(

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from fcctl.errors import FcctlError
+from fcctl.plots.files import save_figure
 from fcctl.sweep.points import read_resolved
 from fcctl.sweep.results import SPEC_FILE, read_records
 from fcctl.sweep.worker import COMPLETE
@@ -176,13 +177,6 @@ def plot_sweep(directory: Path) -> list[Path]:
     return written
 
 
-def _save(fig: Any, stem: Path) -> list[Path]:
-    paths = [stem.with_name(f"{stem.name}.png"), stem.with_name(f"{stem.name}.pdf")]
-    fig.savefig(paths[0], dpi=110)
-    fig.savefig(paths[1])
-    return paths
-
-
 def _line_figure(
     plt: Any,
     out: Path,
@@ -226,7 +220,7 @@ def _line_figure(
     band = f"mean over {seeds} seeds, band min–max" if seeds > 1 else "one seed"
     fig.suptitle(f"{spec.get('name', 'sweep')}: {band}", fontsize=10)
     fig.tight_layout()
-    return _save(fig, out / f"metrics_vs_{_slug(axis.path)}")
+    return save_figure(fig, out / f"metrics_vs_{_slug(axis.path)}")
 
 
 def _heat_map(
@@ -264,4 +258,4 @@ def _heat_map(
     fig.colorbar(image, ax=panels[0].tolist(), label=metric, shrink=0.9)
     seeds = len(spec.get("seeds", [])) or 1
     fig.suptitle(f"{spec.get('name', 'sweep')}: {metric}, mean over {seeds} seed(s)", fontsize=10)
-    return _save(fig, out / _slug(metric))
+    return save_figure(fig, out / _slug(metric))
