@@ -6,28 +6,11 @@ import numpy as np
 import pinocchio as pin
 
 from fcctl.config.models import ExperimentConfig
+from fcctl.motion import minimum_jerk, minimum_jerk_integral
 from fcctl.spatial import se3_from_config
 
 ACCELERATION_TIME = 0.2  # s: the approach speed is reached smoothly, without a jerk that the
 # heavy tool on the compliant sensor would answer with an inertial force.
-
-
-def minimum_jerk_integral(u: float) -> float:
-    """∫₀ᵘ minimum_jerk(s) ds: distance covered while accelerating with a minimum-jerk speed."""
-    if u <= 0.0:
-        return 0.0
-    if u >= 1.0:
-        return u - 0.5
-    return u**4 * (2.5 + u * (-3.0 + u))
-
-
-def minimum_jerk(s: float) -> float:
-    """0 → 1 on s ∈ [0, 1] with zero velocity and acceleration at both ends."""
-    if s <= 0.0:
-        return 0.0
-    if s >= 1.0:
-        return 1.0
-    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
 
 
 class Reference:

@@ -7,24 +7,7 @@ dominate at 1 kHz).
 from __future__ import annotations
 
 from fcctl.config.models import ConveyorConfig, SurfaceStepConfig
-
-
-def _minimum_jerk(s: float) -> float:
-    """0 → 1 on [0, 1], zero velocity and acceleration at both ends."""
-    if s <= 0.0:
-        return 0.0
-    if s >= 1.0:
-        return 1.0
-    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
-
-
-def _minimum_jerk_integral(s: float) -> float:
-    """∫₀ˢ of `_minimum_jerk` (s ≤ 1), continued with slope 1 beyond."""
-    if s <= 0.0:
-        return 0.0
-    if s >= 1.0:
-        return s - 0.5
-    return s**4 * (2.5 + s * (-3.0 + s))
+from fcctl.motion import minimum_jerk, minimum_jerk_integral
 
 
 class ConveyorProfile:
@@ -51,14 +34,14 @@ class ConveyorProfile:
             return 0.0
         r = self.ramp
         if not self.stop_and_go:
-            return 1.0 if r == 0.0 or tau >= r else _minimum_jerk(tau / r)
+            return 1.0 if r == 0.0 or tau >= r else minimum_jerk(tau / r)
         tau %= self.cycle
         if tau >= self.run:
             return 0.0
         if r > 0.0 and tau < r:
-            return _minimum_jerk(tau / r)
+            return minimum_jerk(tau / r)
         if r > 0.0 and tau > self.run - r:
-            return _minimum_jerk((self.run - tau) / r)
+            return minimum_jerk((self.run - tau) / r)
         return 1.0
 
     def distance(self, t: float) -> float:
@@ -68,15 +51,15 @@ class ConveyorProfile:
             return 0.0
         r = self.ramp
         if not self.stop_and_go:
-            return tau - 0.5 * r if r == 0.0 or tau >= r else r * _minimum_jerk_integral(tau / r)
+            return tau - 0.5 * r if r == 0.0 or tau >= r else r * minimum_jerk_integral(tau / r)
         cycles, tau = divmod(tau, self.cycle)
         covered = cycles * self.per_cycle
         if tau >= self.run:
             return covered + self.per_cycle
         if r > 0.0 and tau < r:
-            return covered + r * _minimum_jerk_integral(tau / r)
+            return covered + r * minimum_jerk_integral(tau / r)
         if r > 0.0 and tau > self.run - r:  # the slow-down mirrors the speed-up
-            return covered + self.per_cycle - r * _minimum_jerk_integral((self.run - tau) / r)
+            return covered + self.per_cycle - r * minimum_jerk_integral((self.run - tau) / r)
         return covered + 0.5 * r + (tau - r)
 
 
