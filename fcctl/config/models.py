@@ -627,6 +627,11 @@ class PlantConfig(Model):
     max_deflection_factor: Positive = Field(
         10.0, description="a deflection beyond this × sensor range counts as divergence"
     )
+    engine: Literal["compiled", "python"] = Field(
+        "compiled",
+        description="integrator of the same physics: compiled (Pinocchio's C++, fast) or "
+        "python (the readable reference, about 10× slower)",
+    )
 
 
 class LoggingConfig(Model):

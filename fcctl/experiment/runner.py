@@ -170,7 +170,6 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
     n_steps = round(config.task.duration / step)
     n_cycles = (n_steps + ratio - 1) // ratio
     latency_steps = round(config.sensor.latency / step)
-    ideal = config.robot.mode == "ideal"
     groups = record_groups(config)
     rec = StageRecord.allocate(
         config.controller.stage, setup.joint_names, n_cycles, n_steps, groups
@@ -181,116 +180,101 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
     record_tracking = "tracking" in groups
     record_impedance = "impedance" in groups
     record_feedforward = "feedforward" in groups
-    obj = plant.object
-    object_origin = obj.position.copy()
+    object_origin = plant.object_pose7[:3].copy()
     object_positions = rec.object_pose[:, :3]
     cycle_seconds = np.zeros(n_cycles)
     T_f_s, T_s_a = setup.mount.T_f_s, setup.mount.T_s_a
     T_w_b = se3_from_config(config.robot.base_pose)
     tf_sensor_tcp = pose7(T_s_a)
     tf_flange_sensor = pose7(T_f_s)
-    zeros_arm = np.zeros(n)
     flange_frame = setup.flange_id
+
+    plant.bind(setup.servo, rec, record_object)
+    rec.plant_time[:] = np.arange(n_steps) * step  # each step's beginning
 
     error: SimulationError | RunInterrupted | None = None
     i_cycle = 0
     i = 0
     start = wallclock.perf_counter()
     try:
-        for i in range(n_steps):
+        for i_cycle in range(n_cycles):
+            i = i_cycle * ratio
             t = i * step
-            if record_object:  # ground truth at the beginning of the step
-                rec.object_pose[i] = obj.pose7
-            if i % ratio == 0:
-                plant.check()
-                if should_stop is not None:
-                    signal_name = should_stop()
-                    if signal_name is not None:
-                        raise RunInterrupted(signal_name, t)
-                k = max(i - latency_steps, 0)
-                true_deflection = rec.deflection[k] if k < i else plant.deflection
-                reading, saturated = readout.read(true_deflection, t)
-                q_measured = plant.q[:n].copy()
-                measurement = (
-                    tracker.read(t, object_positions[: i + 1], object_origin)
-                    if tracker is not None
-                    else None
-                )
-                c0 = wallclock.perf_counter()
-                out = controller.cycle(t, reading, q_measured, measurement)
-                cycle_seconds[i_cycle] = wallclock.perf_counter() - c0
-                inner.send(out.segment, packets.delay_cycles(i_cycle))
-                try:
-                    inner.tick(t, q_measured)
-                except ValueError as exc:  # the robot's IK: a commanded pose out of reach
-                    raise SimulationError(str(exc), time=t, quantity="joint target") from None
-                if record_interface:
-                    rec.packet_status[i_cycle] = packets.status[i_cycle]
-                    rec.segment_age[i_cycle] = inner.segment_age
-                    rec.starved[i_cycle] = inner.starved
-                if record_tracking and measurement is not None:
-                    estimate = controller.tracking
-                    assert estimate is not None
-                    rec.object_measured[i_cycle] = measurement.displacement
-                    rec.object_measurement_age[i_cycle] = t - measurement.time
-                    rec.object_estimate[i_cycle] = estimate.displacement(t)
-                    rec.object_velocity_estimate[i_cycle] = estimate.velocity
-                if record_impedance:
-                    if out.explicit_modification is not None:
-                        rec.explicit_modification[i_cycle] = out.explicit_modification
-                        rec.impedance_modification[i_cycle] = out.modification
-                    if out.nominal_wrench_tcp is not None:
-                        rec.nominal_wrench_tcp[i_cycle] = out.nominal_wrench_tcp
-                if record_feedforward:
-                    active = inner.active
-                    if active is not None:
-                        rec.feedforward_wrench[i_cycle] = active.wrench_world
-                    rec.feedforward_torque[i_cycle] = inner.tau_contact
-                rec.controller_time[i_cycle] = t
-                rec.reference_pose[i_cycle] = pose7(out.reference_pose)
-                rec.desired_pose[i_cycle] = pose7(out.desired_pose)
-                rec.actual_pose[i_cycle] = pose7(out.actual_pose)
-                rec.measured_deflection[i_cycle] = pose7(
-                    pin.SE3(pin.exp3(reading[3:]), reading[:3])
-                )
-                rec.saturated[i_cycle] = saturated
-                rec.measured_wrench_tcp[i_cycle] = out.measured_wrench_tcp
-                rec.desired_wrench_tcp[i_cycle] = out.desired_wrench_tcp
-                rec.measured_rotation_tcp[i_cycle] = out.measured_rotation_tcp
-                rec.phase[i_cycle] = out.phase
-                detection = out.detection
-                if detection is not None:
-                    rec.delta[i_cycle] = detection.delta
-                    rec.phi0[i_cycle] = detection.phi0
-                    rec.contact_detected[i_cycle] = detection.delta > 0.5
-                    rec.condition_torque[i_cycle] = detection.condition_torque
-                    rec.condition_orientation[i_cycle] = detection.condition_orientation
-                    rec.object_rotation[i_cycle] = detection.object_rotation
-                    rec.object_rotation_std[i_cycle] = detection.object_rotation_std
-                T_w_f = plant.frame_pose(flange_frame)
-                tf = rec.tf[i_cycle]
-                tf[0] = pose7(T_w_b)
-                tf[1] = pose7(T_w_b.inverse() * T_w_f)
-                tf[2] = tf_flange_sensor
-                tf[3] = tf_sensor_tcp
-                i_cycle += 1
-            # Ground truth at the beginning of the step.
-            rec.plant_time[i] = t
-            rec.joint_position[i] = plant.q[:n]
-            rec.joint_velocity[i] = plant.v[:n]
-            j = i % ratio
-            if ideal:
-                tau = zeros_arm
-                plant.step(tau, inner.plan[j + 1])
-            else:
-                tau = inner.torque(j, plant.q[:n], plant.v[:n])
-                plant.step(tau)
-            rec.joint_effort[i] = tau
-            rec.deflection[i] = plant.step_deflection
-            rec.tcp_pose[i] = plant.tip_pose7
-            rec.contact_wrench_tcp[i] = plant.contact_wrench_world  # to the tcp frame below
+            if record_object:  # ground truth at the beginning of the step, for the tracker
+                rec.object_pose[i] = plant.object_pose7
+            plant.check()
+            if should_stop is not None:
+                signal_name = should_stop()
+                if signal_name is not None:
+                    raise RunInterrupted(signal_name, t)
+            k = max(i - latency_steps, 0)
+            true_deflection = rec.deflection[k] if k < i else plant.deflection
+            reading, saturated = readout.read(true_deflection, t)
+            q_measured = plant.q[:n].copy()
+            measurement = (
+                tracker.read(t, object_positions[: i + 1], object_origin)
+                if tracker is not None
+                else None
+            )
+            c0 = wallclock.perf_counter()
+            out = controller.cycle(t, reading, q_measured, measurement)
+            cycle_seconds[i_cycle] = wallclock.perf_counter() - c0
+            inner.send(out.segment, packets.delay_cycles(i_cycle))
+            try:
+                inner.tick(t, q_measured)
+            except ValueError as exc:  # the robot's IK: a commanded pose out of reach
+                raise SimulationError(str(exc), time=t, quantity="joint target") from None
+            if record_interface:
+                rec.packet_status[i_cycle] = packets.status[i_cycle]
+                rec.segment_age[i_cycle] = inner.segment_age
+                rec.starved[i_cycle] = inner.starved
+            if record_tracking and measurement is not None:
+                estimate = controller.tracking
+                assert estimate is not None
+                rec.object_measured[i_cycle] = measurement.displacement
+                rec.object_measurement_age[i_cycle] = t - measurement.time
+                rec.object_estimate[i_cycle] = estimate.displacement(t)
+                rec.object_velocity_estimate[i_cycle] = estimate.velocity
+            if record_impedance:
+                if out.explicit_modification is not None:
+                    rec.explicit_modification[i_cycle] = out.explicit_modification
+                    rec.impedance_modification[i_cycle] = out.modification
+                if out.nominal_wrench_tcp is not None:
+                    rec.nominal_wrench_tcp[i_cycle] = out.nominal_wrench_tcp
+            if record_feedforward:
+                active = inner.active
+                if active is not None:
+                    rec.feedforward_wrench[i_cycle] = active.wrench_world
+                rec.feedforward_torque[i_cycle] = inner.tau_contact
+            rec.controller_time[i_cycle] = t
+            rec.reference_pose[i_cycle] = pose7(out.reference_pose)
+            rec.desired_pose[i_cycle] = pose7(out.desired_pose)
+            rec.actual_pose[i_cycle] = pose7(out.actual_pose)
+            rec.measured_deflection[i_cycle] = pose7(pin.SE3(pin.exp3(reading[3:]), reading[:3]))
+            rec.saturated[i_cycle] = saturated
+            rec.measured_wrench_tcp[i_cycle] = out.measured_wrench_tcp
+            rec.desired_wrench_tcp[i_cycle] = out.desired_wrench_tcp
+            rec.measured_rotation_tcp[i_cycle] = out.measured_rotation_tcp
+            rec.phase[i_cycle] = out.phase
+            detection = out.detection
+            if detection is not None:
+                rec.delta[i_cycle] = detection.delta
+                rec.phi0[i_cycle] = detection.phi0
+                rec.contact_detected[i_cycle] = detection.delta > 0.5
+                rec.condition_torque[i_cycle] = detection.condition_torque
+                rec.condition_orientation[i_cycle] = detection.condition_orientation
+                rec.object_rotation[i_cycle] = detection.object_rotation
+                rec.object_rotation_std[i_cycle] = detection.object_rotation_std
+            T_w_f = plant.frame_pose(flange_frame)
+            tf = rec.tf[i_cycle]
+            tf[0] = pose7(T_w_b)
+            tf[1] = pose7(T_w_b.inverse() * T_w_f)
+            tf[2] = tf_flange_sensor
+            tf[3] = tf_sensor_tcp
+            # The robot's servo steps of this period, ground truth recorded at each beginning.
+            plant.advance(i, min(ratio, n_steps - i), inner.command_torque, inner.plan)
         else:
-            i = n_steps
+            i_cycle, i = n_cycles, n_steps
     except (SimulationError, RunInterrupted) as exc:
         error = exc
     wall = wallclock.perf_counter() - start

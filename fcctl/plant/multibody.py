@@ -7,13 +7,16 @@ force on the free-flyer (local velocity ν) is τ = −J_δᵀ (K δ + D J_δ ν
 J_δ = diag(R, Jlog₃(R)). The reaction on the flange comes out of the multibody dynamics
 (`pin.aba` on the whole tree), so the arm feels the tool's weight and oscillation.
 
-Integration is semi-implicit (symplectic) Euler at `plant.step / plant.substeps`.
+Integration is semi-implicit (symplectic) Euler at `plant.step / plant.substeps`, in the
+compiled engine (`_engine.cpp`, Pinocchio's C++ algorithms, one call per interface period) or
+in `PythonEngine`, its reference in Python; tests/plant/test_engines.py holds them together.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -72,78 +75,108 @@ def build_plant_model(
     return model, PlantIds(n_arm, j_flange, ff, tcp, sensor, nominal)
 
 
-class Plant:
-    """State and one-step integration of the ground truth. The controller never reads this."""
+class PythonEngine:
+    """The reference integrator, in Python around Pinocchio: the physics of the compiled engine
+    (`fcctl/plant/_engine.cpp`) written out readably, and the tests' yardstick for it.
+
+    State q, v of the plant model; `step` advances one plant step, `advance` the servo and the
+    plant over (part of) an interface period, recording each step's beginning.
+    """
 
     def __init__(
         self,
-        config: ExperimentConfig,
-        arm: pin.Model,
-        flange_id: int,
-        mount: MountGeometry,
-        T_w_o: pin.SE3,
+        model: pin.Model,
+        ids: PlantIds,
+        K: np.ndarray,
+        D: np.ndarray,
+        step: float,
+        substeps: int,
+        obj: ObjectState,
+        contact: Contact,
     ) -> None:
-        self.model, self.ids = build_plant_model(
-            arm, flange_id, mount, np.array(config.plant.gravity)
-        )
-        self.data = self.model.createData()
-        self.K = sensor_stiffness(config)
-        self.D = np.diag(np.array(config.sensor.damping_diagonal, dtype=float))
-        self.ideal = config.robot.mode == "ideal"
-        self.h = config.plant.step / config.plant.substeps
-        self.substeps = config.plant.substeps
-        self.object = ObjectState(config.contact, T_w_o)
-        self.contact = Contact(config.contact, self.object)
-        self.q = pin.neutral(self.model)
-        self.v = np.zeros(self.model.nv)
+        self.model, self.ids, self.K, self.D = model, ids, K, D
+        self.data = model.createData()
+        self.h = step / substeps
+        self.substeps = substeps
+        self.object = obj
+        self.contact = contact
+        self.q = pin.neutral(model)
+        self.v = np.zeros(model.nv)
         self.time = 0.0
-        self.tau = np.zeros(self.model.nv)
+        self.tau = np.zeros(model.nv)
         self._Jd = np.zeros((6, 6))  # J_δ = diag(R, Jlog3(R)), reused every step
-        # Observed at the beginning of the last step: true deflection, real tcp pose (7) and
-        # the contact wrench on the tool at the tcp, world frame.
         self.step_deflection = np.zeros(6)
         self.tip_pose7 = np.zeros(7)
-        self.contact_wrench_world = np.zeros(6)  # on the tool at the tip, world frame
+        self.contact_wrench_world = np.zeros(6)
         self._no_wrench = np.zeros(6)
-        self.limit = np.array(config.sensor.range) * config.plant.max_deflection_factor
+        self._servo: JointServoLike | None = None
+        self._record: tuple[np.ndarray, ...] = ()
+        self._object_pose: np.ndarray | None = None
 
-    # --- set-up -------------------------------------------------------------------------
-    def set_arm(self, q_arm: np.ndarray) -> None:
-        """Put the arm at q_arm, at rest, with the tool in static equilibrium on the sensor."""
-        n = self.ids.n_arm
-        self.q[:n] = q_arm
-        self.v[:] = 0.0
-        self.q[n:] = pin.neutral(self.model)[n:]
-        for _ in range(30):
-            g = pin.computeGeneralizedGravity(self.model, self.data, self.q)[n:]
-            T = pin.XYZQUATToSE3(self.q[n:])
-            J_inv_T = np.zeros((6, 6))
-            J_inv_T[:3, :3] = T.rotation  # (Rᵀ)⁻¹
-            J_inv_T[3:, 3:] = np.linalg.inv(pin.Jlog3(T.rotation)).T
-            delta = -np.linalg.solve(self.K, J_inv_T @ g)
-            new = pin.SE3(pin.exp3(delta[3:]), delta[:3])
-            step = pin.log6(T.inverse() * new).vector
-            self.q[n:] = pin.SE3ToXYZQUAT(new)
-            if float(np.abs(step).max()) < 1e-13:
-                break
-
-    # --- queries ------------------------------------------------------------------------
     @property
-    def deflection(self) -> np.ndarray:
-        """True sensor deflection δ = (p [m], φ [rad]) of ˢT_s', sensor frame."""
-        T = pin.XYZQUATToSE3(self.q[self.ids.n_arm :])
-        return np.concatenate([T.translation, pin.log3(T.rotation)])
+    def in_contact(self) -> bool:
+        return self.contact.in_contact
 
-    def frame_pose(self, frame_id: int) -> pin.SE3:
-        pin.framesForwardKinematics(self.model, self.data, self.q)
-        return pin.SE3(self.data.oMf[frame_id])
+    @property
+    def object_pose7(self) -> np.ndarray:
+        return self.object.pose7
+
+    def bind_servo(self, servo: JointServoLike) -> None:
+        self._servo = servo
+
+    def bind_record(
+        self,
+        joint_position: np.ndarray,
+        joint_velocity: np.ndarray,
+        joint_effort: np.ndarray,
+        deflection: np.ndarray,
+        tcp_pose: np.ndarray,
+        contact_wrench: np.ndarray,
+        object_pose: np.ndarray | None,
+    ) -> None:
+        self._record = (
+            joint_position,
+            joint_velocity,
+            joint_effort,
+            deflection,
+            tcp_pose,
+            contact_wrench,
+        )
+        self._object_pose = object_pose
+
+    def advance(
+        self, first: int, count: int, command_torque: np.ndarray, plan: np.ndarray, ideal: bool
+    ) -> None:
+        position, velocity, effort, deflection, tcp_pose, wrench = self._record
+        object_pose = self._object_pose
+        servo = self._servo
+        n = self.ids.n_arm
+        zeros_arm = np.zeros(n)
+        for j in range(count):
+            i = first + j
+            if object_pose is not None:
+                object_pose[i] = self.object.pose7
+            q_arm, v_arm = self.q[:n], self.v[:n]
+            position[i] = q_arm
+            velocity[i] = v_arm
+            if ideal:
+                tau = zeros_arm
+                self.step(tau, plan[j + 1])
+            else:
+                assert servo is not None, "bind_servo before advance"
+                tau = servo.torque(command_torque[j], plan[j, 0], q_arm, v_arm)
+                self.step(tau)
+            effort[i] = tau
+            deflection[i] = self.step_deflection
+            tcp_pose[i] = self.tip_pose7
+            wrench[i] = self.contact_wrench_world
 
     def energy(self) -> float:
         """Total mechanical energy [J]: kinetic + gravity + sensor + contact + object springs."""
         model, data = self.model, self.data
         kinetic = pin.computeKineticEnergy(model, data, self.q, self.v)
         potential = pin.computePotentialEnergy(model, data, self.q)
-        delta = self.deflection
+        delta = deflection_of(self.q[self.ids.n_arm :])
         spring = 0.5 * float(delta @ self.K @ delta)
         pin.framesForwardKinematics(model, data, self.q)
         tip = data.oMf[self.ids.tcp_frame]
@@ -155,15 +188,7 @@ class Plant:
             + self.object.energy()
         )
 
-    # --- dynamics -----------------------------------------------------------------------
     def step(self, tau_arm: np.ndarray, arm_motion: np.ndarray | None = None) -> None:
-        """Advance one plant step.
-
-        Args:
-            tau_arm: joint torques of the servo [N m] (ignored in ideal mode).
-            arm_motion: ideal mode only: rows (q, v, a) of the arm prescribed at the end of the
-                step, shape (3, n_arm).
-        """
         for k in range(self.substeps):
             self._substep(tau_arm, arm_motion, k == 0)
 
@@ -213,9 +238,288 @@ class Plant:
         q_new = pin.integrate(model, q, v * h)
         if arm_motion is not None:
             q_new[:n] = arm_motion[0]
-        self.q = q_new
+        q[:] = q_new  # in place: callers hold views of q
         self.object.advance(contact.normal_force if touching else 0.0, h)
         self.time += h
+
+
+class JointServoLike(Protocol):
+    """What the Python engine needs of the robot's servo (fcctl.robot.inner_loop.JointServo)."""
+
+    kp: np.ndarray
+    kd: np.ndarray
+    ki: np.ndarray
+    integral: np.ndarray
+    step: float
+
+    def torque(
+        self, command_torque: np.ndarray, q_cmd: np.ndarray, q: np.ndarray, v: np.ndarray
+    ) -> np.ndarray: ...
+
+
+class PlantRateRecord(Protocol):
+    """The plant-rate arrays `Plant.advance` writes (fcctl.experiment.record.StageRecord)."""
+
+    joint_position: np.ndarray
+    joint_velocity: np.ndarray
+    joint_effort: np.ndarray
+    deflection: np.ndarray
+    tcp_pose: np.ndarray
+    contact_wrench_tcp: np.ndarray  # written world-aligned; the caller turns it afterwards
+    object_pose: np.ndarray
+
+
+def deflection_of(free_flyer_q: np.ndarray) -> np.ndarray:
+    """Sensor deflection δ = (p [m], φ [rad]) of the free-flyer configuration ˢT_s'."""
+    T = pin.XYZQUATToSE3(free_flyer_q)
+    return np.concatenate([T.translation, pin.log3(T.rotation)])
+
+
+def compiled_engine(
+    model: pin.Model,
+    ids: PlantIds,
+    K: np.ndarray,
+    D: np.ndarray,
+    config: ExperimentConfig,
+    obj: ObjectState,
+    contact: Contact,
+) -> Any:
+    """The compiled engine for the same model, contact and object (fcctl/plant/_engine.cpp)."""
+    from fcctl.plant import _engine
+
+    joints = []
+    for i in range(1, model.njoints):
+        joint = model.joints[i].extract()
+        inertia = model.inertias[i]
+        joints.append(
+            {
+                "kind": joint.shortname(),
+                "axis": np.asarray(getattr(joint, "axis", np.zeros(3)), dtype=float),
+                "parent": int(model.parents[i]),
+                "placement": np.asarray(model.jointPlacements[i].homogeneous),
+                "mass": float(inertia.mass),
+                "lever": np.asarray(inertia.lever),
+                "inertia": np.asarray(inertia.inertia),
+                "name": model.names[i],
+            }
+        )
+    tcp = model.frames[ids.tcp_frame]
+    step = contact.step
+    profile = obj.profile
+    return _engine.Engine(
+        joints=joints,
+        gravity=np.asarray(model.gravity.linear),
+        armature=np.asarray(model.armature, dtype=float),
+        tcp_joint=int(tcp.parentJoint),
+        tcp_placement=np.asarray(tcp.placement.homogeneous),
+        n_arm=ids.n_arm,
+        K=K,
+        D=D,
+        step=config.plant.step,
+        substeps=config.plant.substeps,
+        ideal=config.robot.mode == "ideal",
+        contact={
+            "kind": contact.kind,
+            "k": contact.k,
+            "c": contact.c,
+            "mu": contact.mu,
+            "kt": contact.kt,
+            "ct": contact.ct,
+            "backlash": contact.backlash,
+            "k_wall": contact.k_wall,
+            "hole_depth": contact.hole_depth,
+            "k_tilt": contact.k_tilt,
+            "c_tilt": contact.c_tilt,
+            "face_radius": contact.face_radius,
+            "step": None
+            if step is None
+            else {
+                "height": step.height,
+                "start": step.start,
+                "width": step.width,
+                "axis": step.axis,
+            },
+        },
+        object={
+            "R": obj.R,
+            "origin0": obj.origin0,
+            "velocity_object": np.array((obj.cx, obj.cy, obj.cz)),
+            "quaternion": obj.quaternion,
+            "profile": None
+            if profile is None
+            else {
+                "start": profile.start,
+                "ramp": profile.ramp,
+                "stop_and_go": profile.stop_and_go,
+                "run": profile.run,
+                "cycle": profile.cycle,
+                "per_cycle": profile.per_cycle,
+            },
+            "stiffness": obj.stiffness,
+            "damping": obj.damping,
+            "mass": obj.mass,
+        },
+    )
+
+
+class Plant:
+    """State and integration of the ground truth. The controller never reads this.
+
+    The integration runs in one of two engines with the same physics (`plant.engine`):
+    `compiled` (fcctl/plant/_engine.cpp, the default) or `python` (`PythonEngine`, the
+    reference). State q, v are the engine's arrays (views: write into them, do not rebind).
+    """
+
+    def __init__(
+        self,
+        config: ExperimentConfig,
+        arm: pin.Model,
+        flange_id: int,
+        mount: MountGeometry,
+        T_w_o: pin.SE3,
+    ) -> None:
+        self.model, self.ids = build_plant_model(
+            arm, flange_id, mount, np.array(config.plant.gravity)
+        )
+        self.data = self.model.createData()  # for queries between steps
+        self.K = sensor_stiffness(config)
+        self.D = np.diag(np.array(config.sensor.damping_diagonal, dtype=float))
+        self.ideal = config.robot.mode == "ideal"
+        obj = ObjectState(config.contact, T_w_o)
+        contact = Contact(config.contact, obj)
+        self.engine_name = config.plant.engine
+        self.engine: Any
+        if config.plant.engine == "python":
+            self.engine = PythonEngine(
+                self.model,
+                self.ids,
+                self.K,
+                self.D,
+                config.plant.step,
+                config.plant.substeps,
+                obj,
+                contact,
+            )
+        else:
+            self.engine = compiled_engine(
+                self.model, self.ids, self.K, self.D, config, obj, contact
+            )
+        self.limit = np.array(config.sensor.range) * config.plant.max_deflection_factor
+
+    # --- set-up -------------------------------------------------------------------------
+    def set_arm(self, q_arm: np.ndarray) -> None:
+        """Put the arm at q_arm, at rest, with the tool in static equilibrium on the sensor."""
+        n = self.ids.n_arm
+        q = self.q
+        q[:n] = q_arm
+        self.v[:] = 0.0
+        q[n:] = pin.neutral(self.model)[n:]
+        for _ in range(30):
+            g = pin.computeGeneralizedGravity(self.model, self.data, q)[n:]
+            T = pin.XYZQUATToSE3(q[n:])
+            J_inv_T = np.zeros((6, 6))
+            J_inv_T[:3, :3] = T.rotation  # (Rᵀ)⁻¹
+            J_inv_T[3:, 3:] = np.linalg.inv(pin.Jlog3(T.rotation)).T
+            delta = -np.linalg.solve(self.K, J_inv_T @ g)
+            new = pin.SE3(pin.exp3(delta[3:]), delta[:3])
+            step = pin.log6(T.inverse() * new).vector
+            q[n:] = pin.SE3ToXYZQUAT(new)
+            if float(np.abs(step).max()) < 1e-13:
+                break
+
+    def bind(self, servo: JointServoLike, record: PlantRateRecord, record_object: bool) -> None:
+        """Let `advance` run this servo and write into this record's plant-rate arrays."""
+        engine = self.engine
+        if isinstance(engine, PythonEngine):
+            engine.bind_servo(servo)
+        else:
+            engine.bind_servo(servo.kp, servo.kd, servo.ki, servo.integral, servo.step)
+        engine.bind_record(
+            record.joint_position,
+            record.joint_velocity,
+            record.joint_effort,
+            record.deflection,
+            record.tcp_pose,
+            record.contact_wrench_tcp,
+            record.object_pose if record_object else None,
+        )
+
+    # --- state and queries --------------------------------------------------------------
+    @property
+    def q(self) -> np.ndarray:
+        """Plant configuration (arm joints, then ˢT_s' as x, y, z, qx, qy, qz, qw)."""
+        return np.asarray(self.engine.q)
+
+    @property
+    def v(self) -> np.ndarray:
+        """Plant velocity (arm joints, then the tool's local twist on the sensor)."""
+        return np.asarray(self.engine.v)
+
+    @property
+    def time(self) -> float:
+        return float(self.engine.time)
+
+    @property
+    def step_deflection(self) -> np.ndarray:
+        """True deflection at the beginning of the last step (p [m], φ [rad]), sensor frame."""
+        return np.asarray(self.engine.step_deflection)
+
+    @property
+    def tip_pose7(self) -> np.ndarray:
+        """Real tcp pose at the beginning of the last step, world (x, y, z, qx, qy, qz, qw)."""
+        return np.asarray(self.engine.tip_pose7)
+
+    @property
+    def contact_wrench_world(self) -> np.ndarray:
+        """Contact wrench on the tool at the tip at the beginning of the last step, world."""
+        return np.asarray(self.engine.contact_wrench_world)
+
+    @property
+    def in_contact(self) -> bool:
+        """The tip pressed on the surface in the last step."""
+        return bool(self.engine.in_contact)
+
+    @property
+    def object_pose7(self) -> np.ndarray:
+        """The object's contact frame now, world (x, y, z, qx, qy, qz, qw)."""
+        return np.asarray(self.engine.object_pose7)
+
+    @property
+    def deflection(self) -> np.ndarray:
+        """True sensor deflection δ = (p [m], φ [rad]) of ˢT_s', sensor frame."""
+        return deflection_of(self.q[self.ids.n_arm :])
+
+    def frame_pose(self, frame_id: int) -> pin.SE3:
+        pin.framesForwardKinematics(self.model, self.data, self.q)
+        return pin.SE3(self.data.oMf[frame_id])
+
+    def energy(self) -> float:
+        """Total mechanical energy [J]: kinetic + gravity + sensor + contact + object springs."""
+        return float(self.engine.energy())
+
+    # --- dynamics -----------------------------------------------------------------------
+    def step(self, tau_arm: np.ndarray, arm_motion: np.ndarray | None = None) -> None:
+        """Advance one plant step.
+
+        Args:
+            tau_arm: joint torques of the servo [N m] (ignored in ideal mode).
+            arm_motion: ideal mode only: rows (q, v, a) of the arm prescribed at the end of the
+                step, shape (3, n_arm).
+        """
+        self.engine.step(tau_arm, arm_motion)
+
+    def advance(self, first: int, count: int, command_torque: np.ndarray, plan: np.ndarray) -> None:
+        """Servo and plant over `count` steps from the beginning of an interface period,
+        recording plant steps first ... first + count − 1 into the bound record.
+
+        Args:
+            command_torque: (≥ count, n_arm) the command's share of the servo torque per step.
+            plan: (≥ count + 1, 3, n_arm) the interpolated command rows (q, q̇, q̈) per step.
+        """
+        if isinstance(self.engine, PythonEngine):
+            self.engine.advance(first, count, command_torque, plan, self.ideal)
+        else:
+            self.engine.advance(first, count, command_torque, plan)
 
     def check(self) -> None:
         """Raise SimulationError if the state is not finite or the sensor deflection diverged."""

@@ -20,9 +20,13 @@ def _settle(setup: Setup, seconds: float) -> None:
         plant.step(np.zeros(6), hold)
 
 
+ENGINES = pytest.mark.parametrize("engine", ["compiled", "python"])
+
+
 @pytest.mark.parametrize("gravity", [(0, 0, -9.81), (9.81, 0, 0), (0, -9.81, 0), (5, 5, 5)])
 @pytest.mark.parametrize("stiffer", [1.0, 10.0])
-def test_static_deflection_is_compliance_times_wrench(gravity, stiffer) -> None:
+@ENGINES
+def test_static_deflection_is_compliance_times_wrench(gravity, stiffer, engine) -> None:
     """The tool settles (dynamically, from zero deflection) where δ = C_s w, with w the wrench
     that acts at the sensor: the tool's weight f = m ˢR_w g at its centre of mass, which the
     deflection has moved to ˢT_s'·c. What remains is the linearisation of the rotation
@@ -31,6 +35,7 @@ def test_static_deflection_is_compliance_times_wrench(gravity, stiffer) -> None:
         None,
         [
             *IDEAL,
+            f"plant.engine={engine}",
             f"plant.gravity=[{gravity[0]}, {gravity[1]}, {gravity[2]}]",
             "contact.type=none",
             "sensor.design=null",
@@ -59,20 +64,23 @@ def test_static_deflection_is_compliance_times_wrench(gravity, stiffer) -> None:
     assert error <= rotation  # exact when the tilt is about one axis (an eigenvector of Jlog₃)
 
 
-def _steady_contact_force(substeps: int) -> float:
-    loaded = load_experiment(None, ["task.duration=3.0", f"plant.substeps={substeps}"])
+def _steady_contact_force(substeps: int, engine: str) -> float:
+    loaded = load_experiment(
+        None, ["task.duration=3.0", f"plant.substeps={substeps}", f"plant.engine={engine}"]
+    )
     record = run_stage(loaded.config).record
     last = record.plant_time >= 2.0
     return float(-record.contact_wrench_tcp[last, 2].mean())
 
 
-def test_halving_the_step_changes_the_steady_contact_force_by_under_one_percent() -> None:
-    f_1ms, f_half = _steady_contact_force(1), _steady_contact_force(2)
+@ENGINES
+def test_halving_the_step_changes_the_steady_contact_force_by_under_one_percent(engine) -> None:
+    f_1ms, f_half = _steady_contact_force(1, engine), _steady_contact_force(2, engine)
     assert f_1ms > 50.0  # in contact, pressing
     assert abs(f_half - f_1ms) / f_1ms < 0.01
 
 
-def _drop(dissipative: bool, substeps: int) -> np.ndarray:
+def _drop(dissipative: bool, substeps: int, engine: str) -> np.ndarray:
     """Energy over a passive drop of the tool onto a surface under its tip (ideal robot holds
     still): the tool starts 3 mm up on its springs, falls, bounces and slides sideways."""
     damping = "[1000, 800, 800, 30, 40, 40]" if dissipative else "[0, 0, 0, 0, 0, 0]"
@@ -80,6 +88,7 @@ def _drop(dissipative: bool, substeps: int) -> np.ndarray:
         None,
         [
             *IDEAL,
+            f"plant.engine={engine}",
             "task.approach.distance=0",
             "task.approach.overtravel=0",
             f"plant.substeps={substeps}",
@@ -102,19 +111,20 @@ def _drop(dissipative: bool, substeps: int) -> np.ndarray:
     touches = 0
     for _ in range(400):
         plant.step(np.zeros(6), hold)
-        touches += plant.contact.in_contact
+        touches += plant.in_contact
         energy.append(plant.energy())
     assert touches > 10
     return np.array(energy) - energy[0]
 
 
-def test_a_passive_drop_creates_no_energy() -> None:
+@ENGINES
+def test_a_passive_drop_creates_no_energy(engine) -> None:
     """Frictionless and undamped, the energy is conserved up to the integrator's O(h)
     oscillation, which halves with the step (so no model term is a source); with friction
     and dampers it never rises above its start by more than that and ends lower."""
-    swing_h = np.abs(_drop(False, 4)).max()
-    swing_h2 = np.abs(_drop(False, 8)).max()
+    swing_h = np.abs(_drop(False, 4, engine)).max()
+    swing_h2 = np.abs(_drop(False, 8, engine)).max()
     assert swing_h2 < 0.6 * swing_h
-    dissipative = _drop(True, 8)
+    dissipative = _drop(True, 8, engine)
     assert dissipative.max() <= swing_h2
     assert dissipative[-1] < -10 * swing_h2
