@@ -1,6 +1,6 @@
-"""Build of the compiled plant engine `fcctl.plant._engine` (everything else is pyproject.toml).
+"""Build of the compiled simulation kernels `fcctl._sim` (everything else is pyproject.toml).
 
-The engine includes Pinocchio's C++ headers (header-only: it does not link the `pin` wheel's
+The module includes Pinocchio's C++ headers (header-only: it does not link the `pin` wheel's
 library, so it works with whatever `pin` is installed at run time). The headers, and the Eigen
 and Boost headers they need, come from the cmeel wheels listed as build requirements.
 """
@@ -29,9 +29,9 @@ def cmeel_include() -> str:
 
 
 include = cmeel_include()
-engine = Pybind11Extension(
-    "fcctl.plant._engine",
-    ["fcctl/plant/_engine.cpp"],
+kernels = Pybind11Extension(
+    "fcctl._sim",
+    ["fcctl/_sim.cpp"],
     include_dirs=[include, f"{include}/eigen3"],
     define_macros=[
         # What Pinocchio's CMake target pinocchio_headers asks of every user.
@@ -45,4 +45,4 @@ engine = Pybind11Extension(
     cxx_std=17,
 )
 
-setup(ext_modules=[engine], cmdclass={"build_ext": build_ext})
+setup(ext_modules=[kernels], cmdclass={"build_ext": build_ext})

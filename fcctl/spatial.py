@@ -85,3 +85,27 @@ def rotate_inverse(quaternions: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     w = quaternions[:, 3:4]
     t = 2.0 * np.cross(u, vectors)
     return np.asarray(vectors + w * t + np.cross(u, t))
+
+
+def relative_quaternions(reference: np.ndarray, quaternions: np.ndarray) -> np.ndarray:
+    """Rows of q_refᵢ* ⊗ qᵢ (the rotation R_refᵀ R) for quaternions (qx, qy, qz, qw)."""
+    u, w = -reference[:, :3], reference[:, 3:4]  # the conjugate of the reference
+    v, s = quaternions[:, :3], quaternions[:, 3:4]
+    vector = w * v + s * u + np.cross(u, v)
+    scalar = w * s - np.sum(u * v, axis=1, keepdims=True)
+    return np.concatenate((vector, scalar), axis=1)
+
+
+def rotation_vectors(quaternions: np.ndarray) -> np.ndarray:
+    """Rows of log₃ R [rad] for unit quaternions (qx, qy, qz, qw), vectorised: angle in
+    [0, π] about the unit axis, as `pin.log3`."""
+    v, w = quaternions[:, :3], quaternions[:, 3]
+    flip = w < 0.0  # q and −q are the same rotation; take the one with the angle ≤ π
+    v = np.where(flip[:, None], -v, v)
+    w = np.abs(w)
+    norm = np.linalg.norm(v, axis=1)
+    angle = 2.0 * np.arctan2(norm, w)
+    # angle / |v| → 2 / w as |v| → 0 (the first neglected term is of relative order |v|²).
+    small = norm < 1e-8
+    scale = np.where(small, 2.0 / np.where(small, w, 1.0), angle / np.where(small, 1.0, norm))
+    return np.asarray(v * scale[:, None])

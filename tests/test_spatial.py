@@ -10,7 +10,9 @@ from fcctl.spatial import (
     deflection_to_se3,
     motion_transform,
     pose7,
+    relative_quaternions,
     rotate_inverse,
+    rotation_vectors,
     se3_to_deflection,
     wrench_transform,
 )
@@ -23,6 +25,40 @@ def test_rotate_inverse_matches_pinocchio_rotations() -> None:
     vectors = rng.normal(size=(50, 3))
     expected = np.array([T.rotation.T @ v for T, v in zip(poses, vectors, strict=True)])
     np.testing.assert_allclose(rotate_inverse(quats, vectors), expected, atol=1e-14)
+
+
+def _rotations(count: int, seed: int) -> list[pin.SE3]:
+    """Random poses, and the edge cases of log₃: identity, tiny, near π, exactly π."""
+    rng = np.random.default_rng(seed)
+    axes = rng.normal(size=(4, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    special = [0.0, 1e-12, 1e-9, 3e-8, np.pi - 1e-6, np.pi]
+    return [pin.SE3.Random() for _ in range(count)] + [
+        pin.SE3(pin.exp3(angle * axis), np.zeros(3)) for axis in axes for angle in special
+    ]
+
+
+def test_rotation_vectors_match_pinocchio_log3() -> None:
+    rotations = _rotations(200, seed=1)
+    quats = np.array([pose7(T)[3:] for T in rotations])
+    expected = np.array([pin.log3(T.rotation) for T in rotations])
+    for sign in (1.0, -1.0):  # q and −q are the same rotation
+        got = rotation_vectors(sign * quats)
+        near_pi = np.linalg.norm(expected, axis=1) > np.pi - 1e-3
+        np.testing.assert_allclose(got[~near_pi], expected[~near_pi], rtol=1e-12, atol=1e-15)
+        # At π the axis sign is a convention: the rotations must agree, not the vectors.
+        for k in np.flatnonzero(near_pi):
+            np.testing.assert_allclose(pin.exp3(got[k]), rotations[k].rotation, atol=1e-9)
+
+
+def test_relative_quaternions_are_the_rotation_between_the_poses() -> None:
+    """q_r* ⊗ q is R_rᵀ R (checked through log₃ against Pinocchio's matrices)."""
+    refs, poses = _rotations(100, seed=2), _rotations(100, seed=3)
+    q_ref = np.array([pose7(T)[3:] for T in refs])
+    q = np.array([pose7(T)[3:] for T in poses])
+    got = rotation_vectors(relative_quaternions(q_ref, q))
+    for vector, A, B in zip(got, refs, poses, strict=True):
+        np.testing.assert_allclose(pin.exp3(vector), A.rotation.T @ B.rotation, atol=1e-12)
 
 
 def test_deflection_round_trip() -> None:

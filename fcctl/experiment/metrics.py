@@ -14,6 +14,7 @@ import pinocchio as pin
 
 from fcctl.config.models import ExperimentConfig
 from fcctl.experiment.record import PHASE_CONTACT, StageRecord
+from fcctl.spatial import relative_quaternions, rotate_inverse, rotation_vectors
 
 #: The hold window starts this long after the desired force has been reached [s].
 SETTLE_TIME = 1.0
@@ -25,25 +26,22 @@ SETTLE_AVERAGE = 0.010  # s: one 10 ms interface period whatever T0 is, for comp
 
 
 def pose_deviation(reference: np.ndarray, poses: np.ndarray) -> np.ndarray:
-    """Rows (x, y, z [m], α, β, γ [rad]) of each pose relative to its reference pose."""
+    """Rows (x, y, z [m], α, β, γ [rad]) of each pose relative to its reference pose:
+    R_rᵀ (p − p_r) and log₃(R_rᵀ R), for rows (x, y, z, qx, qy, qz, qw)."""
+    if len(reference) != len(poses):
+        raise ValueError(f"{len(reference)} reference poses for {len(poses)} poses")
     out = np.zeros((len(poses), 6))
-    for k, (ref, pose) in enumerate(zip(reference, poses, strict=True)):
-        T_r = pin.XYZQUATToSE3(ref)
-        T = pin.XYZQUATToSE3(pose)
-        out[k, :3] = T_r.rotation.T @ (T.translation - T_r.translation)
-        out[k, 3:] = pin.log3(T_r.rotation.T @ T.rotation)
+    out[:, :3] = rotate_inverse(reference[:, 3:], poses[:, :3] - reference[:, :3])
+    out[:, 3:] = rotation_vectors(relative_quaternions(reference[:, 3:], poses[:, 3:]))
     return out
 
 
 def normal_force(record: StageRecord, normal_world: np.ndarray) -> np.ndarray:
-    """Force the robot exerts along the object normal at plant rate [N] (ground truth)."""
-    f = np.zeros(len(record.plant_time))
-    for k, (pose, wrench) in enumerate(
-        zip(record.tcp_pose, record.contact_wrench_tcp, strict=True)
-    ):
-        R = pin.Quaternion(pose[6], pose[3], pose[4], pose[5]).toRotationMatrix()
-        f[k] = -float(normal_world @ (R @ wrench[:3]))
-    return f
+    """Force the robot exerts along the object normal at plant rate [N] (ground truth):
+    −n · (R f_tcp) = −(Rᵀ n) · f_tcp per plant step."""
+    quaternions = record.tcp_pose[:, 3:]
+    normal_tcp = rotate_inverse(quaternions, np.broadcast_to(normal_world, (len(quaternions), 3)))
+    return np.asarray(-np.sum(normal_tcp * record.contact_wrench_tcp[:, :3], axis=1))
 
 
 def _drift(t: np.ndarray, values: np.ndarray, start: float) -> tuple[float, float]:

@@ -8,7 +8,7 @@ J_δ = diag(R, Jlog₃(R)). The reaction on the flange comes out of the multibod
 (`pin.aba` on the whole tree), so the arm feels the tool's weight and oscillation.
 
 Integration is semi-implicit (symplectic) Euler at `plant.step / plant.substeps`, in the
-compiled engine (`_engine.cpp`, Pinocchio's C++ algorithms, one call per interface period) or
+compiled engine (`fcctl/_sim.cpp`, Pinocchio's C++ algorithms, one call per interface period) or
 in `PythonEngine`, its reference in Python; tests/plant/test_engines.py holds them together.
 """
 
@@ -21,6 +21,7 @@ from typing import Any, Protocol
 import numpy as np
 import pinocchio as pin
 
+from fcctl.compiled import kernels, model_joints
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import SimulationError
 from fcctl.linalg import solve
@@ -77,7 +78,7 @@ def build_plant_model(
 
 class PythonEngine:
     """The reference integrator, in Python around Pinocchio: the physics of the compiled engine
-    (`fcctl/plant/_engine.cpp`) written out readably, and the tests' yardstick for it.
+    (`fcctl/_sim.cpp`) written out readably, and the tests' yardstick for it.
 
     State q, v of the plant model; `step` advances one plant step, `advance` the servo and the
     plant over (part of) an interface period, recording each step's beginning.
@@ -116,6 +117,14 @@ class PythonEngine:
     @property
     def in_contact(self) -> bool:
         return self.contact.in_contact
+
+    def check(self, limit: np.ndarray) -> int:
+        """−1 fine, −2 state not finite, else the first axis whose deflection at the last
+        step's beginning exceeds `limit`."""
+        if not math.isfinite(float(self.q.sum() + self.v.sum())):  # NaN and ∞ propagate
+            return -2
+        over = np.abs(self.step_deflection) > limit
+        return int(np.argmax(over)) if over.any() else -1
 
     @property
     def object_pose7(self) -> np.ndarray:
@@ -284,30 +293,12 @@ def compiled_engine(
     obj: ObjectState,
     contact: Contact,
 ) -> Any:
-    """The compiled engine for the same model, contact and object (fcctl/plant/_engine.cpp)."""
-    from fcctl.plant import _engine
-
-    joints = []
-    for i in range(1, model.njoints):
-        joint = model.joints[i].extract()
-        inertia = model.inertias[i]
-        joints.append(
-            {
-                "kind": joint.shortname(),
-                "axis": np.asarray(getattr(joint, "axis", np.zeros(3)), dtype=float),
-                "parent": int(model.parents[i]),
-                "placement": np.asarray(model.jointPlacements[i].homogeneous),
-                "mass": float(inertia.mass),
-                "lever": np.asarray(inertia.lever),
-                "inertia": np.asarray(inertia.inertia),
-                "name": model.names[i],
-            }
-        )
+    """The compiled engine for the same model, contact and object (fcctl/_sim.cpp)."""
     tcp = model.frames[ids.tcp_frame]
     step = contact.step
     profile = obj.profile
-    return _engine.Engine(
-        joints=joints,
+    return kernels().Plant(
+        joints=model_joints(model),
         gravity=np.asarray(model.gravity.linear),
         armature=np.asarray(model.armature, dtype=float),
         tcp_joint=int(tcp.parentJoint),
@@ -366,7 +357,7 @@ class Plant:
     """State and integration of the ground truth. The controller never reads this.
 
     The integration runs in one of two engines with the same physics (`plant.engine`):
-    `compiled` (fcctl/plant/_engine.cpp, the default) or `python` (`PythonEngine`, the
+    `compiled` (fcctl/_sim.cpp, the default) or `python` (`PythonEngine`, the
     reference). State q, v are the engine's arrays (views: write into them, do not rebind).
     """
 
@@ -523,12 +514,11 @@ class Plant:
 
     def check(self) -> None:
         """Raise SimulationError if the state is not finite or the sensor deflection diverged."""
-        if not math.isfinite(float(self.q.sum() + self.v.sum())):  # NaN and ∞ propagate
+        i = self.engine.check(self.limit)
+        if i == -2:
             raise SimulationError("state is not finite", time=self.time, quantity="plant state")
-        delta = self.step_deflection
-        over = np.abs(delta) > self.limit
-        if over.any():
-            i = int(np.argmax(over))
+        if i >= 0:
+            delta = self.step_deflection
             axis = ("x", "y", "z", "α", "β", "γ")[i]
             unit = "m" if i < 3 else "rad"
             raise SimulationError(

@@ -16,11 +16,12 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import overload
+from typing import Protocol, overload
 
 import numpy as np
 import pinocchio as pin
 
+from fcctl.compiled import kernels, model_joints
 from fcctl.config.models import ExperimentConfig
 from fcctl.linalg import solve
 from fcctl.robot.arm import ArmKinematics, MountGeometry
@@ -123,6 +124,153 @@ class JointServo:
         return command_torque - self.kp * q - self.kd * v + self.ki * self.integral
 
 
+class RobotKernel(Protocol):
+    """The numerics of a tick: `PythonRobotKernel` or the compiled `fcctl._sim.Robot`.
+
+    Attributes (the plan of the current interface period, rewritten by `replan`):
+        coeffs: (4, n) cubic Hermite coefficients of the joint command in s = t − t0.
+        plan: (steps + 1, 3, n) command rows (q, q̇, q̈) at s = 0, h, ..., T0.
+        feedforward: (steps, n) feed-forward torque per servo step [N m].
+        command_torque: (steps, n) kp q_cmd + kd q̇_cmd + feed-forward per step [N m].
+    """
+
+    coeffs: np.ndarray
+    plan: np.ndarray
+    feedforward: np.ndarray
+    command_torque: np.ndarray
+
+    def inverse(
+        self, target: np.ndarray, q_seed: np.ndarray, tol: float, max_iter: int
+    ) -> tuple[bool, np.ndarray]: ...
+
+    def knot_velocity(
+        self,
+        q_i: np.ndarray,
+        before: np.ndarray,
+        at: np.ndarray,
+        after: np.ndarray,
+        span: float,
+        first: bool,
+    ) -> np.ndarray: ...
+
+    def replan(
+        self, s: float, target: np.ndarray, v_target: np.ndarray, tau_contact: np.ndarray
+    ) -> None: ...
+
+
+class PythonRobotKernel:
+    """The tick's numerics in Python: the reference of the compiled `fcctl._sim.Robot`.
+
+    Poses arrive as 4×4 homogeneous matrices, the form both kernels take.
+    """
+
+    def __init__(
+        self,
+        kinematics: ArmKinematics,
+        servo: JointServo,
+        period: float,
+        step: float,
+        steps: int,
+        q0: np.ndarray,
+    ) -> None:
+        self.kin = kinematics
+        self.servo = servo
+        self.period = period
+        self.coeffs = np.zeros((4, len(q0)))
+        self.coeffs[0] = q0
+        s = step * np.arange(steps + 1)
+        one, zero = np.ones_like(s), np.zeros_like(s)
+        self._basis = np.stack(
+            (
+                np.stack((one, s, s * s, s**3), axis=-1),
+                np.stack((zero, one, 2.0 * s, 3.0 * s * s), axis=-1),
+                np.stack((zero, zero, 2.0 * one, 6.0 * s), axis=-1),
+            ),
+            axis=1,
+        )  # (steps + 1, 3, 4)
+        self.plan = self._basis @ self.coeffs
+        self._ramp = (np.arange(steps) / steps)[:, None]
+        self.feedforward = np.zeros((steps, len(q0)))
+        self.command_torque = np.zeros((steps, len(q0)))
+
+    def inverse(
+        self, target: np.ndarray, q_seed: np.ndarray, tol: float, max_iter: int
+    ) -> tuple[bool, np.ndarray]:
+        try:
+            return True, self.kin.inverse(pin.SE3(target), q_seed, tol=tol, max_iter=max_iter)
+        except ValueError:
+            return False, q_seed
+
+    def knot_velocity(
+        self,
+        q_i: np.ndarray,
+        before: np.ndarray,
+        at: np.ndarray,
+        after: np.ndarray,
+        span: float,
+        first: bool,
+    ) -> np.ndarray:
+        B, A, C = pin.SE3(before), pin.SE3(at), pin.SE3(after)
+        twist = pin.log6(A.inverse() * C).vector
+        if not first:
+            twist = twist + pin.log6(B.inverse() * A).vector
+        return solve(self.kin.tcp_jacobian_local(q_i), twist / span)
+
+    def replan(
+        self, s: float, target: np.ndarray, v_target: np.ndarray, tau_contact: np.ndarray
+    ) -> None:
+        T = self.period
+        basis = np.array(((1.0, s, s * s, s * s * s), (0.0, 1.0, 2.0 * s, 3.0 * s * s)))
+        q_now, v_now = basis @ self.coeffs
+        dq = target - q_now
+        self.coeffs = np.stack(
+            (
+                q_now,
+                v_now,
+                (3.0 * dq - (2.0 * v_now + v_target) * T) / T**2,
+                (-2.0 * dq + (v_now + v_target) * T) / T**3,
+            )
+        )
+        self.plan = self._basis @ self.coeffs
+        # RNEA at both ends of the period, linear in between: the command's acceleration is
+        # linear over the period and M(q), g(q) hardly change in 10 ms (error ~1e-6 relative).
+        # (The previous period's end is no substitute for the start: the Hermite pieces are
+        # C¹, the commanded acceleration jumps at a knot.)
+        ff_start = self.servo.feedforward_torque(self.plan[0])
+        ff_end = self.servo.feedforward_torque(self.plan[-1])
+        self.feedforward = ff_start + self._ramp * (ff_end - ff_start) + tau_contact
+        self.command_torque = self.servo.command_torque(self.plan[:-1], self.feedforward)
+
+
+def compiled_robot_kernel(
+    kinematics: ArmKinematics,
+    servo: JointServo,
+    period: float,
+    step: float,
+    steps: int,
+    q0: np.ndarray,
+) -> RobotKernel:
+    """The compiled kernel for the same arm, payload model and servo (fcctl/_sim.cpp)."""
+    arm, payload = kinematics.model, servo.model
+    robot: RobotKernel = kernels().Robot(
+        arm=model_joints(arm),
+        arm_gravity=np.asarray(arm.gravity.linear),
+        payload=model_joints(payload),
+        payload_gravity=np.asarray(payload.gravity.linear),
+        payload_armature=np.asarray(payload.armature, dtype=float),
+        joint=kinematics.joint_id,
+        T_j_a=np.asarray(kinematics.T_j_a.homogeneous),
+        kp=servo.kp,
+        kd=servo.kd,
+        feedforward=servo.feedforward,
+        period=period,
+        step=step,
+        steps=steps,
+        q0=np.asarray(q0, dtype=float),
+    )
+    return robot
+
+
 class InnerLoop:
     """Segment reception, IK, interpolation and the servo: what runs inside the robot."""
 
@@ -138,8 +286,6 @@ class InnerLoop:
         self.active: Segment | None = None
         self.q_last_target = np.array(q0, dtype=float)
         self._ik_cache: tuple[pin.SE3 | None, np.ndarray] = (None, self.q_last_target)
-        self.coeffs = np.zeros((4, len(q0)))
-        self.coeffs[0] = q0
         self.t0 = 0.0
         self.tau_contact = np.zeros(len(q0))
         self.starved_ticks = 0  # ticks with no knot left in the active segment
@@ -148,24 +294,33 @@ class InnerLoop:
         self.lost_packets = 0
         self.late_packets = 0
         self.stale_packets = 0  # late ones dropped: a newer segment had arrived before them
-        # The servo steps of one interface period, planned at each tick: command rows
-        # (q, q̇, q̈) at s = 0, h, ..., T0 and the feed-forward torque of each step.
+        # The servo steps of one interface period, planned at each tick by the kernel.
         self.step = config.plant.step
         self.steps_per_tick = round(self.period / self.step)
-        s = self.step * np.arange(self.steps_per_tick + 1)
-        one, zero = np.ones_like(s), np.zeros_like(s)
-        self._basis = np.stack(
-            (
-                np.stack((one, s, s * s, s**3), axis=-1),
-                np.stack((zero, one, 2.0 * s, 3.0 * s * s), axis=-1),
-                np.stack((zero, zero, 2.0 * one, 6.0 * s), axis=-1),
-            ),
-            axis=1,
-        )  # (steps + 1, 3, 4)
-        self.plan = self._basis @ self.coeffs
-        self._ramp = (np.arange(self.steps_per_tick) / self.steps_per_tick)[:, None]
-        self.feedforward = np.zeros((self.steps_per_tick, len(q0)))
-        self.command_torque = np.zeros((self.steps_per_tick, len(q0)))
+        make = PythonRobotKernel if config.plant.engine == "python" else compiled_robot_kernel
+        self.kernel: RobotKernel = make(
+            kinematics, servo, self.period, self.step, self.steps_per_tick, self.q_last_target
+        )
+
+    @property
+    def plan(self) -> np.ndarray:
+        """(steps + 1, 3, n) command rows (q, q̇, q̈) of this period's servo steps."""
+        return self.kernel.plan
+
+    @property
+    def command_torque(self) -> np.ndarray:
+        """(steps, n) the command's share kp q_cmd + kd q̇_cmd + τ_ff of the servo torque."""
+        return self.kernel.command_torque
+
+    @property
+    def feedforward(self) -> np.ndarray:
+        """(steps, n) feed-forward torque per servo step [N m]."""
+        return self.kernel.feedforward
+
+    @property
+    def coeffs(self) -> np.ndarray:
+        """(4, n) cubic Hermite coefficients of the command in t − t0."""
+        return self.kernel.coeffs
 
     def send(self, segment: Segment, delay_cycles: int | None = 0) -> None:
         """The controller hands over a segment; it arrives after the interface latency and
@@ -188,32 +343,13 @@ class InnerLoop:
                 self.active = pending.popleft()[1]
         elif pending:
             self._receive(t + eps)
-        q_now, v_now, _ = self.command(t)
-        target, v_target = self._target(t + self.period, q_now)
-        T = self.period
-        dq = target - q_now
-        self.coeffs = np.stack(
-            (
-                q_now,
-                v_now,
-                (3.0 * dq - (2.0 * v_now + v_target) * T) / T**2,
-                (-2.0 * dq + (v_now + v_target) * T) / T**3,
-            )
-        )
-        self.t0 = t
+        target, v_target = self._target(t + self.period)
         if self.force_feedforward and self.active is not None:
             self.tau_contact = self.kin.tcp_jacobian(q).T @ self.active.wrench_world
         else:
             self.tau_contact = np.zeros_like(self.tau_contact)
-        self.plan = self._basis @ self.coeffs
-        # RNEA at both ends of the period, linear in between: the command's acceleration is
-        # linear over the period and M(q), g(q) hardly change in 10 ms (error ~1e-6 relative).
-        # (The previous period's end is no substitute for the start: the Hermite pieces are
-        # C¹, the commanded acceleration jumps at a knot.)
-        ff_start = self.servo.feedforward_torque(self.plan[0])
-        ff_end = self.servo.feedforward_torque(self.plan[-1])
-        self.feedforward = ff_start + self._ramp * (ff_end - ff_start) + self.tau_contact
-        self.command_torque = self.servo.command_torque(self.plan[:-1], self.feedforward)
+        self.kernel.replan(t - self.t0, target, v_target, self.tau_contact)
+        self.t0 = t
 
     def _receive(self, until: float) -> None:
         """Take the newest of the segments arrived by `until`; the others are stale."""
@@ -234,12 +370,13 @@ class InnerLoop:
         there is none yet."""
         return -1.0 if self.active is None else self.t0 - self.active.sent_at
 
-    def _target(self, t_knot: float, q_now: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _target(self, t_knot: float) -> tuple[np.ndarray, np.ndarray]:
         """Joint target and velocity at the knot of time t_knot (the robot's own IK)."""
         seg = self.active
         self.starved = False
+        zero = np.zeros_like(self.q_last_target)
         if seg is None:
-            return self.q_last_target, np.zeros_like(q_now)
+            return self.q_last_target, zero
         poses = seg.poses
         i = int(np.searchsorted(seg.knot_times, t_knot - 1e-9))
         if i >= len(poses):
@@ -247,16 +384,20 @@ class InnerLoop:
             self.starved = True
             i = len(poses) - 1
         q_i = self._ik(poses[i])
-        v_i = np.zeros_like(q_now)
+        v_i = zero
         if i + 1 < len(poses) and not _same_pose(poses[i + 1], poses[i]):
             # Tangent of the Cartesian segment at the knot (central difference where possible),
             # mapped to the joints with the tcp Jacobian: no second IK per cycle.
             before = poses[i - 1] if i > 0 else poses[i]
             span = 2.0 * self.period if i > 0 else self.period
-            twist = pin.log6(poses[i].inverse() * poses[i + 1]).vector
-            if i > 0:
-                twist = twist + pin.log6(before.inverse() * poses[i]).vector
-            v_i = solve(self.kin.tcp_jacobian_local(q_i), twist / span)
+            v_i = self.kernel.knot_velocity(
+                q_i,
+                before.homogeneous,
+                poses[i].homogeneous,
+                poses[i + 1].homogeneous,
+                span,
+                i == 0,
+            )
         self.q_last_target = q_i
         return q_i, v_i
 
@@ -264,7 +405,11 @@ class InnerLoop:
         cached_pose, cached_q = self._ik_cache
         if cached_pose is not None and _same_pose(cached_pose, pose):
             return cached_q
-        q = self.kin.inverse(pose, self.q_last_target)
+        converged, q = self.kernel.inverse(pose.homogeneous, self.q_last_target, 1e-10, 50)
+        if not converged:
+            raise ValueError(
+                f"inverse kinematics did not converge for target position {pose.translation} m"
+            )
         self._ik_cache = (pose, q)
         return q
 
@@ -275,10 +420,6 @@ class InnerLoop:
             ((1.0, s, s * s, s * s * s), (0.0, 1.0, 2.0 * s, 3.0 * s * s), (0.0, 0.0, 2.0, 6.0 * s))
         )
         return basis @ self.coeffs
-
-    def torque(self, j: int, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Servo torque in the j-th servo step after the last tick [N m]."""
-        return self.servo.torque(self.command_torque[j], self.plan[j, 0], q, v)
 
 
 def _same_pose(a: pin.SE3, b: pin.SE3) -> bool:

@@ -155,7 +155,7 @@ def test_the_record_must_be_written_in_place() -> None:
 def test_a_joint_type_the_compiled_engine_lacks_is_named() -> None:
     """A URDF with a joint the compiled engine does not rebuild fails with the joint type and
     the way out, not with wrong dynamics."""
-    from fcctl.plant import _engine
+    from fcctl import _sim
 
     setup = Setup(load_experiment(None).config)
     eye = np.eye(4)
@@ -172,7 +172,7 @@ def test_a_joint_type_the_compiled_engine_lacks_is_named() -> None:
         }
     ]
     with pytest.raises(ValueError, match=r"JointModelSpherical is not supported.*engine: python"):
-        _engine.Engine(
+        _sim.Plant(
             joints,
             np.zeros(3),
             np.zeros(3),

@@ -1,10 +1,10 @@
-"""Types of the compiled plant engine (fcctl/plant/_engine.cpp)."""
+"""Types of the compiled simulation kernels (fcctl/_sim.cpp)."""
 
 from typing import Any
 
 import numpy as np
 
-class Engine:
+class Plant:
     q: np.ndarray
     v: np.ndarray
     time: float
@@ -34,6 +34,7 @@ class Engine:
         contact: dict[str, Any],
         object: dict[str, Any],
     ) -> None: ...
+    def check(self, limit: np.ndarray) -> int: ...
     def aba(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray: ...
     def energy(self) -> float: ...
     def bind_servo(
@@ -57,4 +58,42 @@ class Engine:
     def step(self, tau_arm: np.ndarray, arm_motion: np.ndarray | None = None) -> None: ...
     def advance(
         self, first: int, count: int, command_torque: np.ndarray, plan: np.ndarray
+    ) -> None: ...
+
+class Robot:
+    coeffs: np.ndarray
+    plan: np.ndarray
+    feedforward: np.ndarray
+    command_torque: np.ndarray
+    def __init__(
+        self,
+        arm: list[dict[str, Any]],
+        arm_gravity: np.ndarray,
+        payload: list[dict[str, Any]],
+        payload_gravity: np.ndarray,
+        payload_armature: np.ndarray,
+        joint: int,
+        T_j_a: np.ndarray,
+        kp: np.ndarray,
+        kd: np.ndarray,
+        feedforward: bool,
+        period: float,
+        step: float,
+        steps: int,
+        q0: np.ndarray,
+    ) -> None: ...
+    def inverse(
+        self, target: np.ndarray, q_seed: np.ndarray, tol: float, max_iter: int
+    ) -> tuple[bool, np.ndarray]: ...
+    def knot_velocity(
+        self,
+        q_i: np.ndarray,
+        before: np.ndarray,
+        at: np.ndarray,
+        after: np.ndarray,
+        span: float,
+        first: bool,
+    ) -> np.ndarray: ...
+    def replan(
+        self, s: float, target: np.ndarray, v_target: np.ndarray, tau_contact: np.ndarray
     ) -> None: ...

@@ -1,14 +1,18 @@
-// Compiled ground-truth plant: the same physics as `fcctl.plant.multibody.PythonEngine`, step
-// for step, with the robot's joint servo, so that one call advances a whole interface period.
+// The compiled simulation kernels of fcctl: the ground-truth plant (`Plant`, the same physics as
+// `fcctl.plant.multibody.PythonEngine`, step for step, with the robot's joint servo, so that one
+// call advances a whole interface period) and the numerics of the robot's own controller
+// (`Robot`: inverse kinematics, knot tangents, Hermite interpolation and RNEA feed-forward, as
+// `fcctl.robot.inner_loop.PythonRobotKernel`).
 //
 // Why compiled: a Python loop around Pinocchio costs about 20 µs per 1 kHz plant step, of which
 // the Pinocchio algorithms are about 3 µs; the rest is per-call overhead of numpy on 3- and
 // 6-vectors. Here the step runs Pinocchio's C++ algorithms directly (header-only templates,
 // compiled into this module, so it does not depend on the ABI of the installed `pin` wheel).
 //
-// The model is rebuilt from the Python model's joints and inertias (`fcctl/plant/multibody.py`
-// passes them), so both engines integrate the same multibody system; the tests compare them
-// step by step (tests/plant/test_engines.py). Keep the two in step when changing either.
+// The models are rebuilt from the Python models' joints and inertias (`fcctl.compiled`), so both
+// implementations compute on the same multibody systems; the tests compare them step by step
+// (tests/plant/test_engines.py, tests/robot/test_robot_kernel.py). Keep each pair in step when
+// changing either side.
 //
 // Conventions as in the Python engine: q, v are the plant model's configuration and velocity
 // (arm joints first, then the free-flyer of the sensor deflection ˢT_s'); the sensor wrench is
@@ -35,6 +39,7 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace py = pybind11;
 namespace pin = pinocchio;
@@ -341,9 +346,7 @@ pin::JointModel joint_model(const std::string& kind, const Vector3d& axis) {
 
 // joints: one dict per joint after the universe: kind, axis, parent, placement (4×4), mass,
 // lever (3), inertia (3×3 about the centre of mass), name.
-pin::Model build_model(const py::list& joints, const Vector3d& gravity, const VectorXd& armature,
-                       int tcp_joint, const Eigen::Matrix4d& tcp_placement,
-                       pin::FrameIndex& tcp_frame) {
+pin::Model build_model(const py::list& joints, const Vector3d& gravity, const VectorXd& armature) {
   pin::Model model;
   for (const auto& handle : joints) {
     const py::dict joint = handle.cast<py::dict>();
@@ -360,9 +363,18 @@ pin::Model build_model(const py::list& joints, const Vector3d& gravity, const Ve
                                 " values for " + std::to_string(model.nv) + " velocities");
   model.armature = armature;
   model.gravity = pin::Motion(gravity, Vector3d::Zero());
-  tcp_frame = model.addFrame(pin::Frame("tcp", static_cast<pin::JointIndex>(tcp_joint), 0,
-                                        se3_from(tcp_placement), pin::OP_FRAME));
   return model;
+}
+
+// A numpy view of `size` doubles at `data` with the given shape, keeping `owner` alive.
+py::array view(double* data, std::vector<py::ssize_t> shape, py::handle owner) {
+  std::vector<py::ssize_t> strides(shape.size());
+  py::ssize_t stride = sizeof(double);
+  for (std::size_t k = shape.size(); k-- > 0;) {
+    strides[k] = stride;
+    stride *= shape[k];
+  }
+  return py::array(py::dtype::of<double>(), std::move(shape), std::move(strides), data, owner);
 }
 
 Eigen::Matrix<double, 7, 1> pose7(const pin::SE3& T) {
@@ -382,13 +394,15 @@ double* rows(Array& a, py::ssize_t first, py::ssize_t count, py::ssize_t width,
 
 }  // namespace
 
-class Engine {
+class Plant {
  public:
-  Engine(const py::list& joints, const Vector3d& gravity, const VectorXd& armature,
-         int tcp_joint, const Eigen::Matrix4d& tcp_placement, int n_arm, const Matrix6d& K,
-         const Matrix6d& D, double step, int substeps, bool ideal, const py::dict& contact,
-         const py::dict& object)
-      : model_(build_model(joints, gravity, armature, tcp_joint, tcp_placement, tcp_frame_)),
+  Plant(const py::list& joints, const Vector3d& gravity, const VectorXd& armature,
+        int tcp_joint, const Eigen::Matrix4d& tcp_placement, int n_arm, const Matrix6d& K,
+        const Matrix6d& D, double step, int substeps, bool ideal, const py::dict& contact,
+        const py::dict& object)
+      : model_(build_model(joints, gravity, armature)),
+        tcp_frame_(model_.addFrame(pin::Frame("tcp", static_cast<pin::JointIndex>(tcp_joint), 0,
+                                              se3_from(tcp_placement), pin::OP_FRAME))),
         data_(model_),
         n_(n_arm),
         K_(K),
@@ -483,6 +497,15 @@ class Engine {
     d.head<3>() = T.translation();
     d.tail<3>() = pin::log3(T.rotation());
     return d;
+  }
+
+  // Divergence check at an interface instant: −1 fine, −2 state not finite, else the first
+  // axis (x .. γ) whose deflection at the last step's beginning exceeds `limit`.
+  int check(const Vector6d& limit) const {
+    if (!std::isfinite(q_.sum() + v_.sum())) return -2;  // NaN and ∞ propagate
+    for (int k = 0; k < 6; ++k)
+      if (std::abs(step_deflection_[k]) > limit[k]) return k;
+    return -1;
   }
 
   // Ground-truth joint-space quantities for the tests: aba of the rebuilt model.
@@ -651,8 +674,8 @@ class Engine {
     time_ += h_;
   }
 
-  pin::FrameIndex tcp_frame_ = 0;
   pin::Model model_;
+  pin::FrameIndex tcp_frame_;
   pin::Data data_;
   int n_;
   Matrix6d K_, D_;
@@ -677,9 +700,163 @@ class Engine {
       contact_wrench_, object_pose_;
 };
 
-PYBIND11_MODULE(_engine, m) {
-  m.doc() = "Compiled ground-truth plant of fcctl (see fcctl/plant/_engine.cpp).";
-  py::class_<Engine>(m, "Engine")
+// The numerics of the robot's own controller (fcctl/robot/inner_loop.py): what it does at each
+// interface tick with the knots of its active segment.
+class Robot {
+ public:
+  // arm: the robot's kinematic model; payload: arm + housing + tool as one rigid body (its
+  // nominal dynamic model); joint, T_j_a: the nominal tcp in the last joint's frame.
+  Robot(const py::list& arm, const Vector3d& arm_gravity, const py::list& payload,
+        const Vector3d& payload_gravity, const VectorXd& payload_armature, int joint,
+        const Eigen::Matrix4d& T_j_a, const VectorXd& kp, const VectorXd& kd, bool feedforward,
+        double period, double step, int steps, const VectorXd& q0)
+      : arm_(build_model(arm, arm_gravity, VectorXd::Zero(static_cast<int>(q0.size())))),
+        arm_data_(arm_),
+        payload_(build_model(payload, payload_gravity, payload_armature)),
+        payload_data_(payload_),
+        joint_(static_cast<pin::JointIndex>(joint)),
+        T_j_a_(se3_from(T_j_a)),
+        T_a_j_action_(T_j_a_.inverse().toActionMatrix()),
+        kp_(kp),
+        kd_(kd),
+        feedforward_(feedforward),
+        period_(period),
+        steps_(steps),
+        n_(static_cast<int>(q0.size())) {
+    if (arm_.nq != n_ || arm_.nv != n_ || payload_.nv != n_)
+      throw std::invalid_argument("the arm models must have one coordinate per joint");
+    if (kp.size() != n_ || kd.size() != n_)
+      throw std::invalid_argument("servo gains need one value per joint");
+    J_ = pin::Data::Matrix6x::Zero(6, n_);
+    coeffs_ = RowMatrix::Zero(4, n_);
+    coeffs_.row(0) = q0.transpose();
+    plan_ = VectorXd::Zero((steps_ + 1) * 3 * n_);
+    feedforward_torque_ = RowMatrix::Zero(steps_, n_);
+    command_torque_ = RowMatrix::Zero(steps_, n_);
+    // Rows (1, s, s², s³), (0, 1, 2s, 3s²), (0, 0, 2, 6s) of the servo steps s = 0, h, ..., T0.
+    basis_ = RowMatrix::Zero((steps_ + 1) * 3, 4);
+    for (int k = 0; k <= steps_; ++k) {
+      const double t = step * k;
+      basis_.row(3 * k) << 1.0, t, t * t, t * t * t;
+      basis_.row(3 * k + 1) << 0.0, 1.0, 2.0 * t, 3.0 * t * t;
+      basis_.row(3 * k + 2) << 0.0, 0.0, 2.0, 6.0 * t;
+    }
+    fill_plan();
+  }
+
+  // Views of the plan of the current interface period.
+  RowMatrix& coeffs() { return coeffs_; }
+  double* plan_data() { return plan_.data(); }
+  RowMatrix& feedforward() { return feedforward_torque_; }
+  RowMatrix& command_torque() { return command_torque_; }
+  int steps() const { return steps_; }
+  int n() const { return n_; }
+
+  // ArmKinematics.inverse: damped least squares on the tcp-local error.
+  std::pair<bool, VectorXd> inverse(const Eigen::Matrix4d& target, const VectorXd& q_seed,
+                                    double tol, int max_iter) {
+    const pin::SE3 T_w_a = se3_from(target);
+    VectorXd q = q_seed;
+    for (int it = 0; it < max_iter; ++it) {
+      const pin::SE3 T = tcp_pose(q);
+      const Vector6d err = pin::log6(T.actInv(T_w_a)).toVector();  // in the tcp frame
+      const double size = err.dot(err);
+      if (size < tol * tol) return {true, q};
+      const Eigen::Matrix<double, 6, Eigen::Dynamic> J_a = tcp_jacobian_local(q);
+      const Matrix6d A = J_a * J_a.transpose() + 1e-10 * Matrix6d::Identity();
+      q += J_a.transpose() * A.partialPivLu().solve(err);
+      if (size < 1e-12) return {true, q};  // the step leaves an error of order |err|² < tol
+    }
+    return {false, q};
+  }
+
+  // Joint velocity at knot `at` along the segment: the central difference of the Cartesian
+  // knots before, at, after (before = at at the first knot) over `span`, through the local
+  // tcp Jacobian at q_i.
+  VectorXd knot_velocity(const VectorXd& q_i, const Eigen::Matrix4d& before,
+                         const Eigen::Matrix4d& at, const Eigen::Matrix4d& after, double span,
+                         bool first) {
+    if (n_ != 6) throw std::invalid_argument("knot velocities need a 6-joint arm");
+    const pin::SE3 B = se3_from(before), A = se3_from(at), C = se3_from(after);
+    Vector6d twist = pin::log6(A.actInv(C)).toVector();
+    if (!first) twist += pin::log6(B.actInv(A)).toVector();
+    const Eigen::Matrix<double, 6, Eigen::Dynamic> J_a = tcp_jacobian_local(q_i);
+    return Matrix6d(J_a).partialPivLu().solve(twist / span);
+  }
+
+  // Plan the next period from the command at s after the last plan to the knot target.
+  void replan(double s, const VectorXd& target, const VectorXd& v_target,
+              const VectorXd& tau_contact) {
+    const double T = period_;
+    const Eigen::RowVector4d bq(1.0, s, s * s, s * s * s), bv(0.0, 1.0, 2.0 * s, 3.0 * s * s);
+    const VectorXd q_now = (bq * coeffs_).transpose();
+    const VectorXd v_now = (bv * coeffs_).transpose();
+    const VectorXd dq = target - q_now;
+    coeffs_.row(0) = q_now.transpose();
+    coeffs_.row(1) = v_now.transpose();
+    coeffs_.row(2) = ((3.0 * dq - (2.0 * v_now + v_target) * T) / (T * T)).transpose();
+    coeffs_.row(3) = ((-2.0 * dq + (v_now + v_target) * T) / (T * T * T)).transpose();
+    fill_plan();
+    // RNEA at both ends of the period, linear in between (fcctl/robot/inner_loop.py says why).
+    VectorXd ff_start = VectorXd::Zero(n_), ff_end = VectorXd::Zero(n_);
+    if (feedforward_) {
+      ff_start = rnea_row(0);
+      ff_end = rnea_row(steps_);
+    }
+    for (int k = 0; k < steps_; ++k) {
+      const double ramp = static_cast<double>(k) / steps_;
+      const VectorXd ff = ff_start + ramp * (ff_end - ff_start) + tau_contact;
+      feedforward_torque_.row(k) = ff.transpose();
+      const Eigen::Map<const VectorXd> q_cmd(plan_.data() + 3 * n_ * k, n_);
+      const Eigen::Map<const VectorXd> v_cmd(plan_.data() + 3 * n_ * k + n_, n_);
+      command_torque_.row(k) =
+          (kp_.cwiseProduct(q_cmd) + kd_.cwiseProduct(v_cmd) + ff).transpose();
+    }
+  }
+
+ private:
+  pin::SE3 tcp_pose(const VectorXd& q) {
+    pin::forwardKinematics(arm_, arm_data_, q);
+    return arm_data_.oMi[joint_] * T_j_a_;
+  }
+
+  Eigen::Matrix<double, 6, Eigen::Dynamic> tcp_jacobian_local(const VectorXd& q) {
+    J_.setZero();
+    pin::computeJointJacobian(arm_, arm_data_, q, joint_, J_);  // local joint frame
+    return T_a_j_action_ * J_;
+  }
+
+  VectorXd rnea_row(int k) {
+    const double* row = plan_.data() + 3 * n_ * k;
+    return pin::rnea(payload_, payload_data_, Eigen::Map<const VectorXd>(row, n_),
+                     Eigen::Map<const VectorXd>(row + n_, n_),
+                     Eigen::Map<const VectorXd>(row + 2 * n_, n_));
+  }
+
+  void fill_plan() {
+    Eigen::Map<RowMatrix> plan(plan_.data(), (steps_ + 1) * 3, n_);
+    plan.noalias() = basis_ * coeffs_;
+  }
+
+  pin::Model arm_;
+  pin::Data arm_data_;
+  pin::Model payload_;
+  pin::Data payload_data_;
+  pin::JointIndex joint_;
+  pin::SE3 T_j_a_;
+  Matrix6d T_a_j_action_;
+  VectorXd kp_, kd_;
+  bool feedforward_;
+  double period_;
+  int steps_, n_;
+  pin::Data::Matrix6x J_;
+  RowMatrix coeffs_, basis_, feedforward_torque_, command_torque_;
+  VectorXd plan_;  // (steps + 1, 3, n), row-major
+};
+
+PYBIND11_MODULE(_sim, m) {
+  m.doc() = "Compiled simulation kernels of fcctl: plant and robot (see fcctl/_sim.cpp).";
+  py::class_<Plant>(m, "Plant")
       .def(py::init<const py::list&, const Vector3d&, const VectorXd&, int,
                     const Eigen::Matrix4d&, int, const Matrix6d&, const Matrix6d&, double, int,
                     bool, const py::dict&, const py::dict&>(),
@@ -688,31 +865,62 @@ PYBIND11_MODULE(_engine, m) {
            py::arg("step"), py::arg("substeps"), py::arg("ideal"), py::arg("contact"),
            py::arg("object"))
       .def_property_readonly(
-          "q", [](Engine& e) -> Eigen::Ref<VectorXd> { return e.q(); },
+          "q", [](Plant& e) -> Eigen::Ref<VectorXd> { return e.q(); },
           py::return_value_policy::reference_internal)
       .def_property_readonly(
-          "v", [](Engine& e) -> Eigen::Ref<VectorXd> { return e.v(); },
+          "v", [](Plant& e) -> Eigen::Ref<VectorXd> { return e.v(); },
           py::return_value_policy::reference_internal)
-      .def_property_readonly("time", &Engine::time)
-      .def_property_readonly("nq", &Engine::nq)
-      .def_property_readonly("nv", &Engine::nv)
-      .def_property_readonly("step_deflection", &Engine::step_deflection)
-      .def_property_readonly("tip_pose7", &Engine::tip_pose7)
-      .def_property_readonly("contact_wrench_world", &Engine::contact_wrench_world)
-      .def_property_readonly("in_contact", &Engine::in_contact)
-      .def_property_readonly("normal_force", &Engine::normal_force)
-      .def_property_readonly("penetration", &Engine::penetration)
-      .def_property_readonly("object_pose7", &Engine::object_pose7)
-      .def_property_readonly("deflection", &Engine::deflection)
-      .def("aba", &Engine::aba, py::arg("q"), py::arg("v"), py::arg("tau"))
-      .def("energy", &Engine::energy)
-      .def("bind_servo", &Engine::bind_servo, py::arg("kp"), py::arg("kd"), py::arg("ki"),
+      .def_property_readonly("time", &Plant::time)
+      .def_property_readonly("nq", &Plant::nq)
+      .def_property_readonly("nv", &Plant::nv)
+      .def_property_readonly("step_deflection", &Plant::step_deflection)
+      .def_property_readonly("tip_pose7", &Plant::tip_pose7)
+      .def_property_readonly("contact_wrench_world", &Plant::contact_wrench_world)
+      .def_property_readonly("in_contact", &Plant::in_contact)
+      .def_property_readonly("normal_force", &Plant::normal_force)
+      .def_property_readonly("penetration", &Plant::penetration)
+      .def_property_readonly("object_pose7", &Plant::object_pose7)
+      .def_property_readonly("deflection", &Plant::deflection)
+      .def("check", &Plant::check, py::arg("limit"))
+      .def("aba", &Plant::aba, py::arg("q"), py::arg("v"), py::arg("tau"))
+      .def("energy", &Plant::energy)
+      .def("bind_servo", &Plant::bind_servo, py::arg("kp"), py::arg("kd"), py::arg("ki"),
            py::arg("integral").noconvert(), py::arg("servo_step"))
-      .def("bind_record", &Engine::bind_record, py::arg("joint_position").noconvert(),
+      .def("bind_record", &Plant::bind_record, py::arg("joint_position").noconvert(),
            py::arg("joint_velocity").noconvert(), py::arg("joint_effort").noconvert(),
            py::arg("deflection").noconvert(), py::arg("tcp_pose").noconvert(),
            py::arg("contact_wrench").noconvert(), py::arg("object_pose"))
-      .def("step", &Engine::step, py::arg("tau_arm"), py::arg("arm_motion") = py::none())
-      .def("advance", &Engine::advance, py::arg("first"), py::arg("count"),
+      .def("step", &Plant::step, py::arg("tau_arm"), py::arg("arm_motion") = py::none())
+      .def("advance", &Plant::advance, py::arg("first"), py::arg("count"),
            py::arg("command_torque"), py::arg("plan"));
+
+  py::class_<Robot>(m, "Robot")
+      .def(py::init<const py::list&, const Vector3d&, const py::list&, const Vector3d&,
+                    const VectorXd&, int, const Eigen::Matrix4d&, const VectorXd&,
+                    const VectorXd&, bool, double, double, int, const VectorXd&>(),
+           py::arg("arm"), py::arg("arm_gravity"), py::arg("payload"),
+           py::arg("payload_gravity"), py::arg("payload_armature"), py::arg("joint"),
+           py::arg("T_j_a"), py::arg("kp"), py::arg("kd"), py::arg("feedforward"),
+           py::arg("period"), py::arg("step"), py::arg("steps"), py::arg("q0"))
+      .def_property_readonly(
+          "coeffs", [](Robot& r) -> Eigen::Ref<RowMatrix> { return r.coeffs(); },
+          py::return_value_policy::reference_internal)
+      .def_property_readonly(
+          "feedforward", [](Robot& r) -> Eigen::Ref<RowMatrix> { return r.feedforward(); },
+          py::return_value_policy::reference_internal)
+      .def_property_readonly(
+          "command_torque",
+          [](Robot& r) -> Eigen::Ref<RowMatrix> { return r.command_torque(); },
+          py::return_value_policy::reference_internal)
+      .def_property_readonly("plan",
+                             [](py::object self) {
+                               Robot& r = self.cast<Robot&>();
+                               return view(r.plan_data(), {r.steps() + 1, 3, r.n()}, self);
+                             })
+      .def("inverse", &Robot::inverse, py::arg("target"), py::arg("q_seed"), py::arg("tol"),
+           py::arg("max_iter"))
+      .def("knot_velocity", &Robot::knot_velocity, py::arg("q_i"), py::arg("before"),
+           py::arg("at"), py::arg("after"), py::arg("span"), py::arg("first"))
+      .def("replan", &Robot::replan, py::arg("s"), py::arg("target"), py::arg("v_target"),
+           py::arg("tau_contact"));
 }
