@@ -16,11 +16,12 @@ from fcctl.spatial import (
     se3_to_deflection,
     wrench_transform,
 )
+from tests.conftest import random_poses
 
 
 def test_rotate_inverse_matches_pinocchio_rotations() -> None:
     rng = np.random.default_rng(0)
-    poses = [pin.SE3.Random() for _ in range(50)]
+    poses = random_poses(50, seed=10)
     quats = np.array([pose7(T)[3:] for T in poses])
     vectors = rng.normal(size=(50, 3))
     expected = np.array([T.rotation.T @ v for T, v in zip(poses, vectors, strict=True)])
@@ -33,7 +34,7 @@ def _rotations(count: int, seed: int) -> list[pin.SE3]:
     axes = rng.normal(size=(4, 3))
     axes /= np.linalg.norm(axes, axis=1, keepdims=True)
     special = [0.0, 1e-12, 1e-9, 3e-8, np.pi - 1e-6, np.pi]
-    return [pin.SE3.Random() for _ in range(count)] + [
+    return random_poses(count, seed) + [
         pin.SE3(pin.exp3(angle * axis), np.zeros(3)) for axis in axes for angle in special
     ]
 
@@ -44,11 +45,15 @@ def test_rotation_vectors_match_pinocchio_log3() -> None:
     expected = np.array([pin.log3(T.rotation) for T in rotations])
     for sign in (1.0, -1.0):  # q and −q are the same rotation
         got = rotation_vectors(sign * quats)
-        near_pi = np.linalg.norm(expected, axis=1) > np.pi - 1e-3
+        # Within 0.1 rad of π the reference itself is ill-conditioned: log₃ of a matrix recovers
+        # the axis from R + Rᵀ (a 200-pose draw put one at π − 0.0096 and log₃ differed from the
+        # quaternion route by 2e-12 relative). There, and at π where the axis sign is a
+        # convention, the rotations must agree, not the vectors.
+        near_pi = np.linalg.norm(expected, axis=1) > np.pi - 0.1
         np.testing.assert_allclose(got[~near_pi], expected[~near_pi], rtol=1e-12, atol=1e-15)
-        # At π the axis sign is a convention: the rotations must agree, not the vectors.
         for k in np.flatnonzero(near_pi):
-            np.testing.assert_allclose(pin.exp3(got[k]), rotations[k].rotation, atol=1e-9)
+            np.testing.assert_allclose(pin.exp3(got[k]), rotations[k].rotation, atol=1e-12)
+        np.testing.assert_array_less(np.linalg.norm(got, axis=1), np.pi + 1e-15)
 
 
 def test_relative_quaternions_are_the_rotation_between_the_poses() -> None:
@@ -68,7 +73,7 @@ def test_deflection_round_trip() -> None:
 
 def test_wrench_and_motion_transforms_are_dual() -> None:
     """Power is frame-independent: (X* w)·ν_b = w·(X ν_b) with X* = X⁻ᵀ (twist/wrench)."""
-    T = pin.SE3.Random()
+    T = random_poses(1, seed=11)[0]
     w_b = np.arange(1.0, 7.0)
     nu_b = np.array([0.3, -0.2, 0.1, 0.05, 0.02, -0.04])
     X, X_star = motion_transform(T), wrench_transform(T)

@@ -18,6 +18,7 @@ from fcctl.control.desired_pose import (
     tcp_displacement,
 )
 from fcctl.spatial import skew, tcp_compliance
+from tests.conftest import random_poses
 
 small = st.floats(-2e-3, 2e-3)
 vec3 = st.tuples(small, small, small).map(np.array)
@@ -56,7 +57,7 @@ def test_point_surface_desired_pose_is_eq15_and_16(p, phi, d, axis, pa, phr) -> 
 
 def test_all_sensed_desired_pose_is_object_pose_times_offset() -> None:
     """(7) upper row with (5)-(6): T_d = T_o · ᵒT_d, ᵒp_d = Cp ftd, ᵒφ_d = Cφ mtd."""
-    T_w_o = pin.SE3.Random()
+    T_w_o = random_poses(1, seed=20)[0]
     C = np.diag([1e-6, 2e-6, 3e-6, 1e-5, 2e-5, 3e-5])
     wrench = np.array([1.0, 2.0, 100.0, 0.5, -0.3, 0.1])
     T_o_d = desired_offset(C, wrench)
@@ -67,7 +68,7 @@ def test_all_sensed_desired_pose_is_object_pose_times_offset() -> None:
 
 
 def test_lower_row_of_eq7_replaces_unsensed_components_by_the_reference() -> None:
-    T_w_r = pin.SE3.Random()
+    T_w_r = random_poses(1, seed=21)[0]
     offset = np.array([1e-3, -2e-3, 3e-3, 4e-3, -5e-3, 6e-3])
     T_sensed = T_w_r * pin.SE3(pin.exp3(offset[3:]), offset[:3])
     mask = np.array([True, False, True, False, True, False])

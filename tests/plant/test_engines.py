@@ -49,7 +49,9 @@ def test_the_rebuilt_model_has_the_dynamics_of_the_python_model() -> None:
     data = model.createData()
     rng = np.random.default_rng(7)
     for _ in range(20):
-        q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+        # Seeded (pin.randomConfiguration draws the free-flyer quaternion from Eigen's own
+        # unseeded generator): a random tangent step from the neutral configuration.
+        q = pin.integrate(model, pin.neutral(model), rng.uniform(-1.0, 1.0, size=model.nv))
         v = rng.normal(size=model.nv)
         tau = rng.normal(scale=100.0, size=model.nv)
         expected = pin.aba(model, data, q, v, tau)
