@@ -59,6 +59,10 @@ namespace {
 double minimum_jerk(double s) {
   if (s <= 0.0) return 0.0;
   if (s >= 1.0) return 1.0;
+  if (s > 0.5) {  // f(s) = 1 − f(1 − s): evaluated this way it cannot round beyond 1
+    const double u = 1.0 - s;
+    return 1.0 - u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
+  }
   return s * s * s * (10.0 + s * (-15.0 + 6.0 * s));
 }
 

@@ -9,6 +9,9 @@ def minimum_jerk(s: float) -> float:
         return 0.0
     if s >= 1.0:
         return 1.0
+    if s > 0.5:  # f(s) = 1 − f(1 − s): evaluated this way it cannot round beyond 1
+        u = 1.0 - s
+        return 1.0 - u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
     return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
 
 

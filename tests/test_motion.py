@@ -18,6 +18,14 @@ def test_profile_boundaries_and_symmetry() -> None:
     assert abs(slope[0]) < 1e-3 and abs(slope[-1]) < 1e-3  # starts and ends at rest
 
 
+def test_the_profile_stays_within_zero_and_one_under_rounding() -> None:
+    """10s³ − 15s⁴ + 6s⁵ evaluated as written rounds to 1 + 4e-16 just below s = 1 (found by
+    the conveyor test: a speed beyond full speed); the mirrored evaluation cannot."""
+    s = np.concatenate((1.0 - np.geomspace(1e-16, 1e-3, 2000), np.geomspace(1e-16, 1e-3, 2000)))
+    values = np.array([minimum_jerk(x) for x in s])
+    assert values.min() >= 0.0 and values.max() <= 1.0
+
+
 def test_the_integral_is_the_integral() -> None:
     u = np.linspace(-0.2, 1.5, 1701)
     integral = np.array([minimum_jerk_integral(x) for x in u])
