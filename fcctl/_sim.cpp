@@ -418,6 +418,8 @@ class Plant {
       throw std::invalid_argument("the last joint must be the sensor's free-flyer");
     q_ = pin::neutral(model_);
     v_ = VectorXd::Zero(model_.nv);
+    ff_joint_ = static_cast<pin::JointIndex>(model_.njoints - 1);
+    fext_.assign(model_.njoints, pin::Force::Zero());
     tau_ = VectorXd::Zero(model_.nv);
     J_ = pin::Data::Matrix6x::Zero(6, model_.nv);
     Jd_.setZero();
@@ -651,15 +653,25 @@ class Plant {
       tip_pose7_ = pose7(tip);
       contact_wrench_world_ = touching ? contact_.wrench : Vector6d::Zero();
     }
-    if (touching) {
-      J_.setZero();
-      pin::computeFrameJacobian(model_, data_, q_, tcp_frame_, pin::LOCAL_WORLD_ALIGNED, J_);
-      tau_ += J_.transpose() * contact_.wrench;
-    }
     if (arm_motion == nullptr) {
-      pin::aba(model_, data_, q_, v_, tau_);
+      // The contact wrench enters the dynamics as an external force on the tool body, in its
+      // joint's frame (what τ += Jᵀ w does in the Python engine, without the Jacobian).
+      auto& f_tool = fext_[ff_joint_];
+      if (touching) {
+        const Vector3d f = contact_.wrench.head<3>();
+        const Vector3d m = contact_.wrench.tail<3>() + tip.translation().cross(f);
+        f_tool = data_.oMi[ff_joint_].actInv(pin::Force(f, m));  // at the world origin → local
+      } else {
+        f_tool.setZero();
+      }
+      pin::aba(model_, data_, q_, v_, tau_, fext_);
       v_ += h_ * data_.ddq;
     } else {
+      if (touching) {
+        J_.setZero();
+        pin::computeFrameJacobian(model_, data_, q_, tcp_frame_, pin::LOCAL_WORLD_ALIGNED, J_);
+        tau_ += J_.transpose() * contact_.wrench;
+      }
       const Eigen::Map<const VectorXd> v_arm(arm_motion + n, n);
       const Eigen::Map<const VectorXd> a_arm(arm_motion + 2 * n, n);
       pin::crba(model_, data_, q_);  // fills the upper triangle only
@@ -691,6 +703,8 @@ class Plant {
   VectorXd q_, v_, tau_, q_next_;
   double time_ = 0.0;
   pin::Data::Matrix6x J_;
+  pin::JointIndex ff_joint_ = 0;  // the sensor's free-flyer: the tool body
+  PINOCCHIO_ALIGNED_STD_VECTOR(pin::Force) fext_;
   Matrix6d Jd_;
   Vector6d step_deflection_, contact_wrench_world_;
   Eigen::Matrix<double, 7, 1> tip_pose7_;

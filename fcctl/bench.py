@@ -1,9 +1,11 @@
 """Benchmarks of the main job: the 12 s point-surface experiment (medians, never timed tests).
 
 Printed figures: simulation and log-writing time per run, the controller cycle, the start-up
-of `fcctl --help`, and as a same-process baseline the bare Pinocchio loop (forward dynamics
-and integration of the same 12-DOF plant model, no controller, no contact, no recording):
-the floor a Python loop around Pinocchio cannot go below.
+of `fcctl --help`, and two same-process baselines: the same run with `plant.engine: python`
+(the Python reference of the compiled kernels, which the ratio says how much slower it is),
+and the bare Pinocchio loop (forward dynamics and integration of the same 12-DOF plant model
+in Python, no controller, no contact, no recording), the floor a Python loop around Pinocchio
+cannot go below.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ class BenchResult:
     controller_cycle_us: float
     messages: int
     baseline_loop_s: float
+    python_engine_s: float
     help_s: float
 
     def lines(self) -> list[str]:
@@ -40,8 +43,12 @@ class BenchResult:
             f"{self.messages / self.logs_s / 1e3:.0f} k/s)",
             f"  total per run       {self.total_s:8.3f} s",
             f"  controller cycle    {self.controller_cycle_us:8.1f} µs (median over all cycles)",
-            f"  bare Pinocchio loop {self.baseline_loop_s:8.3f} s   (same process; simulation is "
-            f"{self.simulation_s / self.baseline_loop_s:.1f}× this floor)",
+            "same-process baselines:",
+            f"  python engine       {self.python_engine_s:8.3f} s   (the same run with "
+            f"plant.engine: python; {self.python_engine_s / self.simulation_s:.1f}× the "
+            "compiled one)",
+            f"  bare Pinocchio loop {self.baseline_loop_s:8.3f} s   (aba + integrate in a Python "
+            "loop, nothing else)",
             f"fcctl --help          {self.help_s:8.3f} s   (median of {self.runs} start-ups)",
         ]
 
@@ -91,6 +98,12 @@ def run_benchmarks(runs: int = 5) -> BenchResult:
             write_stage(record, Path(tmp), f"run{k}")
             logs.append(time.perf_counter() - start)
             messages = 6 * len(record.controller_time) + 3 * len(record.plant_time)
+    python = load_experiment(None, ["plant.engine=python"]).config
+    python_engine = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        run_stage(python)
+        python_engine.append(time.perf_counter() - start)
     steps = round(config.task.duration / config.plant.step)
     baseline = statistics.median(_baseline_loop(steps) for _ in range(runs))
     help_s = statistics.median(_help_time() for _ in range(runs))
@@ -102,5 +115,6 @@ def run_benchmarks(runs: int = 5) -> BenchResult:
         controller_cycle_us=1e6 * float(np.median(np.concatenate(cycles))),
         messages=messages,
         baseline_loop_s=baseline,
+        python_engine_s=statistics.median(python_engine),
         help_s=help_s,
     )

@@ -109,3 +109,22 @@ def rotation_vectors(quaternions: np.ndarray) -> np.ndarray:
     small = norm < 1e-8
     scale = np.where(small, 2.0 / np.where(small, w, 1.0), angle / np.where(small, 1.0, norm))
     return np.asarray(v * scale[:, None])
+
+
+def quaternions_from_rotation_vectors(rotvecs: np.ndarray) -> np.ndarray:
+    """Rows (qx, qy, qz, qw) of exp₃ φ for rotation vectors φ [rad], vectorised; qw ≥ 0 for
+    angles up to π."""
+    angle = np.linalg.norm(rotvecs, axis=1)
+    half = 0.5 * angle
+    # sin(θ/2)/θ → 1/2 − θ²/48 as θ → 0 (next term θ⁴/3840, below 1e-17 for θ < 1e-4).
+    small = angle < 1e-4
+    scale = np.where(small, 0.5 - angle**2 / 48.0, np.sin(half) / np.where(small, 1.0, angle))
+    return np.concatenate((rotvecs * scale[:, None], np.cos(half)[:, None]), axis=1)
+
+
+def poses_from_deflections(deflections: np.ndarray) -> np.ndarray:
+    """Rows (x, y, z, qx, qy, qz, qw) of sensor deflections (p [m], φ [rad]): the transforms
+    ˢT_s' of `deflection_to_se3`, vectorised."""
+    return np.concatenate(
+        (deflections[:, :3], quaternions_from_rotation_vectors(deflections[:, 3:])), axis=1
+    )

@@ -10,6 +10,7 @@ from fcctl.spatial import (
     deflection_to_se3,
     motion_transform,
     pose7,
+    poses_from_deflections,
     relative_quaternions,
     rotate_inverse,
     rotation_vectors,
@@ -64,6 +65,25 @@ def test_relative_quaternions_are_the_rotation_between_the_poses() -> None:
     got = rotation_vectors(relative_quaternions(q_ref, q))
     for vector, A, B in zip(got, refs, poses, strict=True):
         np.testing.assert_allclose(pin.exp3(vector), A.rotation.T @ B.rotation, atol=1e-12)
+
+
+def test_poses_from_deflections_match_pinocchio() -> None:
+    """Against pose7(deflection_to_se3(δ)) over angles from 0 through the series switch to
+    near π: the same rotation, and the same quaternion sign up to π/2."""
+    rng = np.random.default_rng(4)
+    axes = rng.normal(size=(60, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    angles = np.concatenate(
+        ([0.0, 1e-12, 5e-5, 1e-4 - 1e-12, 1e-4, 2e-4], np.geomspace(1e-3, 3.1, 54))
+    )
+    deflections = np.concatenate((rng.normal(scale=1e-3, size=(60, 3)), axes * angles[:, None]), 1)
+    expected = np.array([pose7(deflection_to_se3(d)) for d in deflections])
+    got = poses_from_deflections(deflections)
+    upto = angles < np.pi / 2
+    np.testing.assert_allclose(got[upto], expected[upto], rtol=0, atol=1e-15)
+    for row, d in zip(got, deflections, strict=True):
+        R = pin.Quaternion(row[6], row[3], row[4], row[5]).toRotationMatrix()
+        np.testing.assert_allclose(R, pin.exp3(d[3:]), atol=1e-14)
 
 
 def test_deflection_round_trip() -> None:

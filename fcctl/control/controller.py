@@ -37,7 +37,6 @@ from fcctl.control.desired_pose import (
     desired_offset,
     desired_pose_all_sensed,
     desired_pose_point_surface,
-    object_pose,
     select_sensed,
     tcp_displacement,
 )
@@ -93,6 +92,8 @@ class ForceController:
         self.T_a_s = mount.T_s_a.inverse()
         self.X_a_s_wrench = wrench_transform(self.T_a_s)
         self.K_s = np.array(sensor_stiffness)
+        # The wrench the robot exerts, at the tcp, from a deflection: ᵃX_s* (−K_s δ).
+        self.deflection_to_wrench_tcp = -(self.X_a_s_wrench @ self.K_s)
         self.C_s = np.linalg.inv(self.K_s)
         self.C = assumed_compliance(
             ctrl.compliance_model,
@@ -102,6 +103,9 @@ class ForceController:
             np.array(ctrl.robot_compliance),
         )
         self.wrench_goal = np.array(ctrl.desired_wrench, dtype=float)
+        # The segment's wrench serves only the robot's force feed-forward (§2.1).
+        self.force_feedforward = ctrl.force_feedforward
+        self._no_wrench = np.zeros(6)
         self.point_surface_model = ctrl.contact_model == "point_surface"
         axes = ("x", "y", "z", "alpha", "beta", "gamma")
         self.sensed = np.array([a in ctrl.sensed_axes for a in axes])
@@ -233,7 +237,7 @@ class ForceController:
         self, wrench_tcp: np.ndarray, T_a_ap: pin.SE3, T_w_a: pin.SE3, T_w_r: pin.SE3
     ) -> Detection:
         """§4.1 on this cycle's measurement (the detector starts at the first contact)."""
-        real_ref = pin.log3(T_w_r.rotation.T @ T_w_a.rotation @ T_a_ap.rotation)
+        real_ref = pin.log3(T_w_r.actInv(T_w_a * T_a_ap).rotation)
         return self.detector.update(
             wrench_tcp, T_a_ap.translation, pin.log3(T_a_ap.rotation), real_ref
         )
@@ -404,8 +408,7 @@ class ForceController:
         if self.phase == PHASE_FREE and t + 0.5 * self.period >= self.reference.start:
             self.phase = PHASE_APPROACH
         deflection = self.contact_deflection(reading, R_w_s)
-        wrench_sensor = -(self.K_s @ deflection)  # exerted by the robot, at the sensor
-        wrench_tcp = self.X_a_s_wrench @ wrench_sensor
+        wrench_tcp = self.deflection_to_wrench_tcp @ deflection  # exerted by the robot
         T_s_sp = deflection_to_se3(deflection)
         T_a_ap = tcp_displacement(T_s_sp, self.T_s_a)  # (11): ᵃT_a'
         rotation_tcp = pin.log3(T_a_ap.rotation)  # ᵃφ_a'
@@ -440,7 +443,7 @@ class ForceController:
             # The programmed pose stays where contact was made, or moves (frame).
             T_w_r = self.T_w_r_contact if frame is None else frame.pose(t)
             w_d = self.desired_wrench(t)
-            T_w_o = object_pose(T_w_a, T_s_sp, self.T_s_a)  # (10)-(11)
+            T_w_o = T_w_a * T_a_ap  # (10): object_pose, with ᵃT_a' of (11) from above
             T_o_d = desired_offset(self.C, w_d)  # (5)-(6)
             if self.point_surface_model:
                 raw = desired_pose_point_surface(T_w_o, T_w_r, T_o_d.translation)  # (8)-(9)
@@ -495,7 +498,9 @@ class ForceController:
             sent_at=t,
             knot_times=knot_times,
             poses=knots,
-            wrench_world=np.concatenate((R_w_a @ w_d[:3], R_w_a @ w_d[3:])),
+            wrench_world=np.concatenate((R_w_a @ w_d[:3], R_w_a @ w_d[3:]))
+            if self.force_feedforward
+            else self._no_wrench,
         )
         return CycleOutput(
             time=t,

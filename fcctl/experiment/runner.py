@@ -27,7 +27,7 @@ from fcctl.plant.multibody import Plant, sensor_stiffness
 from fcctl.robot.arm import ArmKinematics, MountGeometry, load_arm
 from fcctl.robot.inner_loop import InnerLoop, JointServo, payload_model
 from fcctl.robot.interface import PacketSchedule
-from fcctl.spatial import pose7, rotate_inverse, se3_from_config
+from fcctl.spatial import pose7, poses_from_deflections, rotate_inverse, se3_from_config
 
 StopCheck = Callable[[], str | None]
 
@@ -185,9 +185,11 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
     cycle_seconds = np.zeros(n_cycles)
     T_f_s, T_s_a = setup.mount.T_f_s, setup.mount.T_s_a
     T_w_b = se3_from_config(config.robot.base_pose)
-    tf_sensor_tcp = pose7(T_s_a)
-    tf_flange_sensor = pose7(T_f_s)
-    flange_frame = setup.flange_id
+    T_b_w, T_a_f = T_w_b.inverse(), (T_f_s * T_s_a).inverse()
+    rec.tf[:, 0] = pose7(T_w_b)  # the fixed links of the chain
+    rec.tf[:, 2] = pose7(T_f_s)
+    rec.tf[:, 3] = pose7(T_s_a)
+    readings = np.zeros((n_cycles, 6))
 
     plant.bind(setup.servo, rec, record_object)
     rec.plant_time[:] = np.arange(n_steps) * step  # each step's beginning
@@ -250,7 +252,7 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
             rec.reference_pose[i_cycle] = pose7(out.reference_pose)
             rec.desired_pose[i_cycle] = pose7(out.desired_pose)
             rec.actual_pose[i_cycle] = pose7(out.actual_pose)
-            rec.measured_deflection[i_cycle] = pose7(pin.SE3(pin.exp3(reading[3:]), reading[:3]))
+            readings[i_cycle] = reading  # to measured_deflection in bulk after the loop
             rec.saturated[i_cycle] = saturated
             rec.measured_wrench_tcp[i_cycle] = out.measured_wrench_tcp
             rec.desired_wrench_tcp[i_cycle] = out.desired_wrench_tcp
@@ -265,12 +267,9 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
                 rec.condition_orientation[i_cycle] = detection.condition_orientation
                 rec.object_rotation[i_cycle] = detection.object_rotation
                 rec.object_rotation_std[i_cycle] = detection.object_rotation_std
-            T_w_f = plant.frame_pose(flange_frame)
-            tf = rec.tf[i_cycle]
-            tf[0] = pose7(T_w_b)
-            tf[1] = pose7(T_w_b.inverse() * T_w_f)
-            tf[2] = tf_flange_sensor
-            tf[3] = tf_sensor_tcp
+            # base → flange from the measured joints, through the controller's forward
+            # kinematics of the nominal tcp a (fixed to the flange): ᵇT_f = ᵇT_w ʷT_a ᵃT_f.
+            rec.tf[i_cycle, 1] = pose7(T_b_w * out.actual_pose * T_a_f)
             # The robot's servo steps of this period, ground truth recorded at each beginning.
             plant.advance(i, min(ratio, n_steps - i), inner.command_torque, inner.plan)
         else:
@@ -278,6 +277,7 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
     except (SimulationError, RunInterrupted) as exc:
         error = exc
     wall = wallclock.perf_counter() - start
+    rec.measured_deflection[:i_cycle] = poses_from_deflections(readings[:i_cycle])
     n_rec = n_steps if error is None else i
     wrench, quat = rec.contact_wrench_tcp[:n_rec], rec.tcp_pose[:n_rec, 3:]
     wrench[:, :3] = rotate_inverse(quat, wrench[:, :3])  # world → real tcp frame, in bulk

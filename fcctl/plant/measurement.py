@@ -29,19 +29,27 @@ class SensorReadout:
         self.bias_onset = config.bias_onset
         axes = ("x", "y", "z", "alpha", "beta", "gamma")
         self.measured = np.array([a in config.measured_axes for a in axes])
+        self.all_measured = bool(self.measured.all())
+        self.all_quantized = bool(self.quantized.all())
+        self.any_quantized = bool(self.quantized.any())
 
     def read(self, deflection: np.ndarray, time: float) -> tuple[np.ndarray, np.ndarray]:
         """Reading and per-axis saturation flags for a true deflection (p [m], φ [rad]) at
         `time` [s]."""
-        raw = deflection + self.noise[self.count]
+        reading = deflection + self.noise[self.count]
         if time >= self.bias_onset:
-            raw = raw + self.bias
+            reading += self.bias
         self.count += 1
-        saturated = np.abs(raw) > self.range
-        reading = np.clip(raw, -self.range, self.range)
-        q = self.quantized
-        reading[q] = np.round(reading[q] / self.quantum[q]) * self.quantum[q]
-        reading[~self.measured] = 0.0
+        saturated = np.abs(reading) > self.range
+        if np.logical_or.reduce(saturated):  # the hardware's reading stops at the range
+            np.clip(reading, -self.range, self.range, out=reading)
+        if self.all_quantized:  # rint: round half to even, as np.round
+            reading = np.rint(reading / self.quantum) * self.quantum
+        elif self.any_quantized:
+            q = self.quantized
+            reading[q] = np.rint(reading[q] / self.quantum[q]) * self.quantum[q]
+        if not self.all_measured:
+            reading[~self.measured] = 0.0
         return reading, saturated
 
 

@@ -118,6 +118,10 @@ class PythonEngine:
     def in_contact(self) -> bool:
         return self.contact.in_contact
 
+    @property
+    def deflection(self) -> np.ndarray:
+        return deflection_of(self.q[self.ids.n_arm :])
+
     def check(self, limit: np.ndarray) -> int:
         """−1 fine, −2 state not finite, else the first axis whose deflection at the last
         step's beginning exceeds `limit`."""
@@ -478,7 +482,7 @@ class Plant:
     @property
     def deflection(self) -> np.ndarray:
         """True sensor deflection δ = (p [m], φ [rad]) of ˢT_s', sensor frame."""
-        return deflection_of(self.q[self.ids.n_arm :])
+        return np.asarray(self.engine.deflection)
 
     def frame_pose(self, frame_id: int) -> pin.SE3:
         pin.framesForwardKinematics(self.model, self.data, self.q)

@@ -13,6 +13,7 @@ command stays C¹ whatever arrives), and drops a late segment that is older than
 
 from __future__ import annotations
 
+from bisect import bisect_left
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -288,6 +289,7 @@ class InnerLoop:
         self._ik_cache: tuple[pin.SE3 | None, np.ndarray] = (None, self.q_last_target)
         self.t0 = 0.0
         self.tau_contact = np.zeros(len(q0))
+        self._no_torque = np.zeros(len(q0))
         self.starved_ticks = 0  # ticks with no knot left in the active segment
         self.starved = False  # the last tick was one of them
         self.sent_packets = 0
@@ -347,7 +349,7 @@ class InnerLoop:
         if self.force_feedforward and self.active is not None:
             self.tau_contact = self.kin.tcp_jacobian(q).T @ self.active.wrench_world
         else:
-            self.tau_contact = np.zeros_like(self.tau_contact)
+            self.tau_contact = self._no_torque
         self.kernel.replan(t - self.t0, target, v_target, self.tau_contact)
         self.t0 = t
 
@@ -374,11 +376,11 @@ class InnerLoop:
         """Joint target and velocity at the knot of time t_knot (the robot's own IK)."""
         seg = self.active
         self.starved = False
-        zero = np.zeros_like(self.q_last_target)
+        zero = np.zeros(len(self.q_last_target))
         if seg is None:
             return self.q_last_target, zero
         poses = seg.poses
-        i = int(np.searchsorted(seg.knot_times, t_knot - 1e-9))
+        i = bisect_left(seg.knot_times, t_knot - 1e-9)  # sorted; as np.searchsorted, faster
         if i >= len(poses):
             self.starved_ticks += 1  # the robot keeps the end of the last segment
             self.starved = True

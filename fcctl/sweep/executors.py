@@ -133,7 +133,9 @@ class LocalExecutor:
                             isolated.add(suspects[0].run_id)
                             broken = not submit(suspects.popleft())
                     else:
-                        while pending and len(inflight) < self.workers and not broken:
+                        # One run queued behind each running one: a worker starts its next
+                        # run at once instead of waiting while this process records the last.
+                        while pending and len(inflight) < 2 * self.workers and not broken:
                             broken = not submit(pending.popleft())
                 if not inflight and not broken:
                     return
