@@ -141,12 +141,14 @@ def test_a_diverging_run_stops_with_exit_1_and_is_marked_failed(tmp_path: Path) 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
 def test_a_stopped_run_is_marked_interrupted(tmp_path: Path, signum: int) -> None:
     out = tmp_path / "run"
-    proc = _fcctl("simulate", "--out", str(out), "--set", "task.duration=120", cwd=tmp_path)
+    # Long enough (about 7 s of simulation here) that the signal lands in the run whatever
+    # the machine's speed: a 120 s run was over before the signal once the loop got faster.
+    proc = _fcctl("simulate", "--out", str(out), "--set", "task.duration=600", cwd=tmp_path)
     deadline = time.monotonic() + 60
     while not (out / "summary.json").exists():  # the loop has started, handlers installed
         assert time.monotonic() < deadline and proc.poll() is None
         time.sleep(0.05)
-    time.sleep(2.0)  # past the set-up (imports), into the loop
+    time.sleep(0.5)  # into the set-up or the loop: both must end interrupted
     os.kill(proc.pid, signum)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 1
@@ -158,4 +160,4 @@ def test_a_stopped_run_is_marked_interrupted(tmp_path: Path, signum: int) -> Non
     back = read_stage(out / "none.interrupted")
     assert back.status == "interrupted"
     # What was recorded up to the signal is kept (nothing if it came before the first step).
-    assert len(back.plant_time) == 0 or back.plant_time[-1] < 120.0
+    assert len(back.plant_time) == 0 or back.plant_time[-1] < 600.0

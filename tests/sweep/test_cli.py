@@ -17,10 +17,11 @@ from .conftest import METRICS
 
 Write = Callable[[str], Path]
 
-# 24 runs of 2 s (about 0.1 s each): long enough to be caught part-way, short for the suite.
+# 24 runs of 6 s (about 0.08 s each, 1 s for the sweep on 2 workers): long enough to be caught
+# part-way well after the third record, short for the suite.
 SPEC = f"""name: kill
 base: BASE
-overrides: {{task.duration: 2.0}}
+overrides: {{task.duration: 6.0}}
 axes:
   - path: contact.friction.coefficient
     range: {{start: 0.02, stop: 0.3, num: 12}}
