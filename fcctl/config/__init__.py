@@ -12,6 +12,8 @@ from fcctl.config.loader import (
     YamlDocument,
     apply_overrides,
     dump_yaml,
+    files_read_once,
+    read_once,
     read_yaml,
     resolve_file,
     shipped_configs,
@@ -32,6 +34,7 @@ __all__ = [
     "ExperimentConfig",
     "LoadedExperiment",
     "Stage",
+    "files_read_once",
     "load_experiment",
     "resolved_yaml",
 ]
@@ -91,7 +94,7 @@ def _read_sensor_design(path: Path) -> tuple[Matrix6, tuple[float, ...] | None]:
     """Stiffness (and range) from a `fcctl design-sensor` result or a design spec."""
     from fcctl.sensor_design import stiffness_from_design_file
 
-    return stiffness_from_design_file(path)
+    return read_once(("sensor design", str(path)), lambda: stiffness_from_design_file(path))
 
 
 def resolved_yaml(config: ExperimentConfig) -> str:

@@ -7,8 +7,11 @@ through that tree. Overrides given as `--set a.b=value` are located at the overr
 
 from __future__ import annotations
 
+import copy
 import io
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -22,6 +25,7 @@ from ruamel.yaml.error import MarkedYAMLError, YAMLError
 from fcctl.errors import ConfigError, Location, Problem
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
+T = TypeVar("T")
 
 PathKey = tuple[str | int, ...]
 
@@ -32,6 +36,36 @@ def shipped_configs() -> Path:
 
 
 DEFAULT_EXPERIMENT = "paper/point_surface.yaml"
+
+_memo: ContextVar[dict[tuple[str, ...], Any] | None] = ContextVar("fcctl_file_memo", default=None)
+
+
+@contextmanager
+def files_read_once() -> Iterator[None]:
+    """Within this block each YAML text is parsed once and each derived file result (a sensor
+    design) computed once; the files are taken not to change meanwhile.
+
+    A sweep builds every point from the same base experiment: without this it parsed the
+    same YAML and computed the same sensor design for each point (50 ms a point, 96 points
+    in 4.8 s). Every point still gets its own document, so overrides and located errors
+    are exactly those of a fresh load.
+    """
+    token = _memo.set({})
+    try:
+        yield
+    finally:
+        _memo.reset(token)
+
+
+def read_once(key: tuple[str, ...], compute: Callable[[], T]) -> T:
+    """`compute()`, or inside `files_read_once` its result from the first call with `key`
+    (the result must not be mutated by the caller)."""
+    memo = _memo.get()
+    if memo is None:
+        return compute()
+    if key not in memo:
+        memo[key] = compute()
+    return memo[key]
 
 
 @dataclass
@@ -177,7 +211,10 @@ def read_yaml(path: str | Path, *, chain: tuple[Path, ...] = ()) -> YamlDocument
 def parse_yaml(text: str, source: str) -> YamlDocument:
     """Parse YAML text; `source` names it in messages."""
     try:
-        data = _yaml().load(text)
+        if _memo.get() is None:
+            data = _yaml().load(text)
+        else:  # a private copy each time: overrides and merges change the tree in place
+            data = _tree_copy(read_once(("yaml", source, text), lambda: _yaml().load(text)))
     except MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         problem = " ".join(str(p) for p in (exc.context, exc.problem) if p) or str(exc)
@@ -195,6 +232,25 @@ def parse_yaml(text: str, source: str) -> YamlDocument:
             source, "the document must be a mapping of sections", line=1, column=1
         )
     return YamlDocument(source, data)
+
+
+def _tree_copy(node: Any) -> Any:
+    """A copy of a parsed tree with its positions (``lc``), without its comments: what
+    locating and merging use, at a tenth of the cost of ``copy.deepcopy`` (which copies every
+    comment token). Scalars are immutable and shared."""
+    if isinstance(node, CommentedMap):
+        new: CommentedMap | CommentedSeq = CommentedMap(
+            (key, _tree_copy(value)) for key, value in node.items()
+        )
+    elif isinstance(node, CommentedSeq):
+        new = CommentedSeq(_tree_copy(value) for value in node)
+    elif isinstance(node, dict | list | set):
+        return copy.deepcopy(node)
+    else:
+        return node
+    new.lc.line, new.lc.col = node.lc.line, node.lc.col
+    new.lc.data = None if node.lc.data is None else dict(node.lc.data)
+    return new
 
 
 def apply_overrides(doc: YamlDocument, overrides: Sequence[str]) -> None:

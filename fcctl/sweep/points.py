@@ -28,6 +28,7 @@ from fcctl.config.loader import (
     DEFAULT_EXPERIMENT,
     YamlDocument,
     dump_yaml,
+    files_read_once,
     read_yaml,
     shipped_configs,
     validate,
@@ -109,6 +110,11 @@ def load_sweep(path: str | Path, overrides: Sequence[str] = ()) -> Sweep:
         ConfigError: every problem located, `file:line:col: path: message`: in the spec, in
             the base experiment, or in the runs the axes generate.
     """
+    with files_read_once():  # every point loads the same base experiment
+        return _load_sweep(path, overrides)
+
+
+def _load_sweep(path: str | Path, overrides: Sequence[str]) -> Sweep:
     doc = read_yaml(path)
     spec = validate(doc, SweepSpec)
     base_path = _base_path(doc, spec)

@@ -1,15 +1,30 @@
-"""Loading configs: located errors, overrides, resolved output."""
+"""Loading configs: located errors, overrides, resolved output.
+
+Every test runs twice: as a fresh load, and inside `files_read_once` after the same file was
+loaded once already (as a sweep loads its points), where each file is parsed once and each
+load works on a copy: the messages must be the same."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
-from fcctl.config import load_experiment, resolved_yaml
+from fcctl.config import files_read_once, load_experiment, resolved_yaml
 from fcctl.config.loader import parse_yaml, validate
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError
+
+
+@pytest.fixture(autouse=True, params=["fresh", "read once"])
+def loading(request: pytest.FixtureRequest) -> Iterator[None]:
+    if request.param == "fresh":
+        yield
+        return
+    with files_read_once():
+        load_experiment(None)  # the shipped files parsed, their design computed, before the test
+        yield
 
 
 def _errors(text: str, tmp_path: Path) -> list[str]:
@@ -164,3 +179,26 @@ def test_inherited_value_is_located_in_the_file_it_was_written_in(tmp_path: Path
     circular.write_text("extends: loop.yaml\n")
     with pytest.raises(ConfigError, match="circular"):
         load_experiment(circular)
+
+
+def test_a_load_inside_files_read_once_equals_a_fresh_one_and_leaves_no_trace() -> None:
+    """Inside `files_read_once`, an override of one load does not reach the next one, and
+    the sensor design is computed once."""
+    from unittest import mock
+
+    import fcctl.sensor_design as design
+
+    fresh = load_experiment(None, ["contact.friction.coefficient=0.3"]).config
+    with (
+        files_read_once(),
+        mock.patch.object(
+            design, "stiffness_from_design_file", wraps=design.stiffness_from_design_file
+        ) as computed,
+    ):
+        first = load_experiment(None, ["contact.friction.coefficient=0.3"]).config
+        second = load_experiment(None).config
+        third = load_experiment(None, ["contact.friction.coefficient=0.3"]).config
+    assert first == fresh == third
+    assert second == load_experiment(None).config
+    assert second.contact.friction.coefficient != 0.3
+    assert computed.call_count == 1
