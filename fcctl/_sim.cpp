@@ -2,7 +2,8 @@
 // `fcctl.plant.multibody.PythonEngine`, step for step, with the robot's joint servo, so that one
 // call advances a whole interface period) and the numerics of the robot's own controller
 // (`Robot`: inverse kinematics, knot tangents, Hermite interpolation and RNEA feed-forward, as
-// `fcctl.robot.inner_loop.PythonRobotKernel`).
+// `fcctl.robot.inner_loop.PythonRobotKernel`), and the §4.1 point-surface detection of the
+// controller (`Detector`, as `fcctl.control.detection.PointSurfaceDetector`).
 //
 // Why compiled: a Python loop around Pinocchio costs about 20 µs per 1 kHz plant step, of which
 // the Pinocchio algorithms are about 3 µs; the rest is per-call overhead of numpy on 3- and
@@ -11,8 +12,8 @@
 //
 // The models are rebuilt from the Python models' joints and inertias (`fcctl.compiled`), so both
 // implementations compute on the same multibody systems; the tests compare them step by step
-// (tests/plant/test_engines.py, tests/robot/test_robot_kernel.py). Keep each pair in step when
-// changing either side.
+// (tests/plant/test_engines.py, tests/robot/test_robot_kernel.py,
+// tests/control/test_detection.py). Keep each pair in step when changing either side.
 //
 // Conventions as in the Python engine: q, v are the plant model's configuration and velocity
 // (arm joints first, then the free-flyer of the sensor deflection ˢT_s'); the sensor wrench is
@@ -34,6 +35,7 @@
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/multibody.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <stdexcept>
@@ -872,6 +874,91 @@ class Robot {
   VectorXd plan_;  // (steps + 1, 3, n), row-major
 };
 
+// --- §4.1 point-surface detection (fcctl/control/detection.py) ------------------------------
+
+// As `PointSurfaceDetector.update`, operation for operation (scalars in the same order, so that
+// both give the same numbers to the last bit where the compiler keeps IEEE semantics): the
+// controller runs it every cycle of contact, and in Python its scalar arithmetic was a tenth of
+// a whole simulation. See the Python class for the meaning of each step.
+class Detector {
+ public:
+  Detector(const Matrix3d& G, const Vector3d& threshold, double torque_gain, double phi1,
+           double initial_std, double process_variance, double measurement_variance,
+           bool orientation_check, double uncertain_low, double uncertain_high,
+           double deviation_low, double deviation_high)
+      : G_(G),
+        threshold_(threshold),
+        torque_gain_(torque_gain),
+        phi1_(phi1),
+        p_(initial_std * initial_std),
+        q_(process_variance),
+        r_(measurement_variance),
+        orientation_check_(orientation_check),
+        uncertain_{uncertain_low, uncertain_high},
+        deviation_{deviation_low, deviation_high} {
+    filtered_.setZero();
+    x_.setZero();
+  }
+
+  // (δ, condition 1, condition 2, φ0, |ᵃφ_a' − φ0|, surface estimate, its σ)
+  py::tuple update(const Vector6d& wrench, const Vector3d& translation, const Vector3d& rotation,
+                   const Vector3d& reference) {
+    Vector3d phi0;
+    for (int i = 0; i < 3; ++i)
+      phi0[i] = G_(i, 0) * translation[0] + G_(i, 1) * translation[1] + G_(i, 2) * translation[2];
+    const double ex = rotation[0] - phi0[0], ey = rotation[1] - phi0[1],
+                 ez = rotation[2] - phi0[2];
+    const double error = std::sqrt(ex * ex + ey * ey + ez * ez);
+    double torque_ratio = 0.0, change = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      const double m = wrench[3 + i];
+      filtered_[i] = filtered_[i] + torque_gain_ * (m - filtered_[i]);
+      const double ratio = std::abs(filtered_[i]) / threshold_[i];
+      const double previous = has_last_ ? last_[i] : m;
+      const double step = std::abs(m - previous) / threshold_[i];
+      if (i == 0 || ratio > torque_ratio) torque_ratio = ratio;
+      if (i == 0 || step > change) change = step;
+      last_[i] = m;
+    }
+    has_last_ = true;
+    const double no_torque = 1.0 - ramp(torque_ratio, 1.0, 2.0);
+    const double condition_torque = error < phi1_ ? no_torque : 0.0;
+    const double quasi_static = 1.0 - ramp(change, 0.5, 1.0);
+    p_ += q_;
+    const double full_contact = ramp(torque_ratio, 2.0, 4.0) * quasi_static;
+    if (full_contact > 0.0) {
+      const double gain = p_ / (p_ + r_ / full_contact);
+      for (int i = 0; i < 3; ++i) x_[i] = x_[i] + gain * (reference[i] - x_[i]);
+      p_ *= 1.0 - gain;
+    }
+    const double std_dev = std::sqrt(p_);
+    double deviation = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      const double d = std::abs(x_[i] - reference[i]);
+      if (i == 0 || d > deviation) deviation = d;
+    }
+    double condition_orientation = 1.0;
+    if (orientation_check_)
+      condition_orientation = std::max(ramp(std_dev, uncertain_[0], uncertain_[1]),
+                                       ramp(deviation, deviation_[0], deviation_[1]));
+    return py::make_tuple(condition_torque * condition_orientation, condition_torque,
+                          condition_orientation, phi0, error, x_, std_dev);
+  }
+
+ private:
+  static double ramp(double value, double low, double high) {
+    return std::min(1.0, std::max(0.0, (value - low) / (high - low)));
+  }
+
+  Matrix3d G_;
+  Vector3d threshold_;
+  double torque_gain_, phi1_, p_, q_, r_;
+  bool orientation_check_;
+  double uncertain_[2], deviation_[2];
+  Vector3d filtered_, x_, last_ = Vector3d::Zero();
+  bool has_last_ = false;
+};
+
 PYBIND11_MODULE(_sim, m) {
   m.doc() = "Compiled simulation kernels of fcctl: plant and robot (see fcctl/_sim.cpp).";
   py::class_<Plant>(m, "Plant")
@@ -941,4 +1028,14 @@ PYBIND11_MODULE(_sim, m) {
            py::arg("at"), py::arg("after"), py::arg("span"), py::arg("first"))
       .def("replan", &Robot::replan, py::arg("s"), py::arg("target"), py::arg("v_target"),
            py::arg("tau_contact"));
+
+  py::class_<Detector>(m, "Detector")
+      .def(py::init<const Matrix3d&, const Vector3d&, double, double, double, double, double,
+                    bool, double, double, double, double>(),
+           py::arg("G"), py::arg("threshold"), py::arg("torque_gain"), py::arg("phi1"),
+           py::arg("initial_std"), py::arg("process_variance"), py::arg("measurement_variance"),
+           py::arg("orientation_check"), py::arg("uncertain_low"), py::arg("uncertain_high"),
+           py::arg("deviation_low"), py::arg("deviation_high"))
+      .def("update", &Detector::update, py::arg("wrench"), py::arg("translation"),
+           py::arg("rotation"), py::arg("reference"));
 }

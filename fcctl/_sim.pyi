@@ -97,3 +97,27 @@ class Robot:
     def replan(
         self, s: float, target: np.ndarray, v_target: np.ndarray, tau_contact: np.ndarray
     ) -> None: ...
+
+class Detector:
+    def __init__(
+        self,
+        G: np.ndarray,
+        threshold: np.ndarray,
+        torque_gain: float,
+        phi1: float,
+        initial_std: float,
+        process_variance: float,
+        measurement_variance: float,
+        orientation_check: bool,
+        uncertain_low: float,
+        uncertain_high: float,
+        deviation_low: float,
+        deviation_high: float,
+    ) -> None: ...
+    def update(
+        self,
+        wrench: np.ndarray,
+        translation: np.ndarray,
+        rotation: np.ndarray,
+        reference: np.ndarray,
+    ) -> tuple[float, float, float, np.ndarray, float, np.ndarray, float]: ...

@@ -1,7 +1,7 @@
 """Command-line interface: parse, call one library function, map exceptions to exit codes.
 
 Exit codes: 0 success, 2 bad input (with file:line:col for YAML), 1 failed or interrupted run.
-Heavy modules (pinocchio, matplotlib, filterpy) are imported inside the commands that need
+Heavy modules (pinocchio, matplotlib, dask) are imported inside the commands that need
 them, so that `fcctl --help` and `fcctl validate` answer quickly.
 """
 

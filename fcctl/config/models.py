@@ -629,8 +629,9 @@ class PlantConfig(Model):
     )
     engine: Literal["compiled", "python"] = Field(
         "compiled",
-        description="integrator of the same physics: compiled (Pinocchio's C++, fast) or "
-        "python (the readable reference, about 10× slower)",
+        description="the same numerics in two implementations: compiled (fcctl._sim: the "
+        "plant, the robot's kinematics and interpolation, the §4.1 detection) or python (the "
+        "readable reference, about 4× slower)",
     )
 
 

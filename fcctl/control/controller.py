@@ -123,10 +123,9 @@ class ForceController:
         self.torque_noise = torque_noise(
             self.K_s, np.array(sensor.noise_std), np.array(sensor.quantization), mount.T_s_a
         )
-        # Built here, not at the first contact: it imports filterpy (and scipy.stats, 0.6 s),
-        # which must not land in a controller cycle. It runs from the first contact on.
+        # It runs from the first contact on.
         self.detector = PointSurfaceDetector(
-            self.detection_config, self.C_tcp, self.torque_noise, self.period
+            self.detection_config, self.C_tcp, self.torque_noise, self.period, config.plant.engine
         )
         # Inputs of (28)-(30), low-passed like the torque of the detection (see band_inputs);
         # (30) in particular turns the tool back by the static part of ᵃφ_a': fed back raw,
@@ -234,13 +233,17 @@ class ForceController:
         return LazyKnots(self.horizon, lambda i: T_w_d * pin.exp6(twist * (1.0 - keep ** (i + 1))))
 
     def detect(
-        self, wrench_tcp: np.ndarray, T_a_ap: pin.SE3, T_w_a: pin.SE3, T_w_r: pin.SE3
+        self,
+        wrench_tcp: np.ndarray,
+        T_a_ap: pin.SE3,
+        rotation_tcp: np.ndarray,
+        T_w_a: pin.SE3,
+        T_w_r: pin.SE3,
     ) -> Detection:
-        """§4.1 on this cycle's measurement (the detector starts at the first contact)."""
+        """§4.1 on this cycle's measurement ᵃT_a' (ᵃφ_a' = log₃ of its rotation); the detector
+        starts at the first contact."""
         real_ref = pin.log3(T_w_r.actInv(T_w_a * T_a_ap).rotation)
-        return self.detector.update(
-            wrench_tcp, T_a_ap.translation, pin.log3(T_a_ap.rotation), real_ref
-        )
+        return self.detector.update(wrench_tcp, T_a_ap.translation, rotation_tcp, real_ref)
 
     def band_inputs(
         self,
@@ -451,7 +454,7 @@ class ForceController:
                 raw = desired_pose_all_sensed(T_w_o, T_o_d)  # (7), upper row
             if self.unsensed:
                 raw = select_sensed(raw, T_w_r, self.sensed)  # (7), lower row
-            detection = self.detect(wrench_tcp, T_a_ap, T_w_a, T_w_r)
+            detection = self.detect(wrench_tcp, T_a_ap, rotation_tcp, T_w_a, T_w_r)
             bands = (
                 self.band_inputs(detection, deflection, rotation_tcp, T_w_r, T_w_a)
                 if self.stage != "none"

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -55,7 +56,7 @@ def ramp(value: float, low: float, high: float) -> float:
     return float(min(1.0, max(0.0, (value - low) / (high - low))))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Detection:
     """Outcome of one detection cycle."""
 
@@ -68,6 +69,48 @@ class Detection:
     object_rotation_std: float  # its σ (largest) [rad]
 
 
+class SurfaceOrientationFilter:
+    """Kalman filter of the surface orientation (condition 2), a rotation vector x [rad].
+
+    Model: a random walk x_k+1 = x_k + w, w ~ N(0, q I) (F = I, Q = q I), read directly
+    z = x + v, v ~ N(0, r I) (H = I, R = r I). From P0 = p0 I every covariance stays a
+    multiple of I, so the filter is three scalar recursions sharing one variance p:
+
+        predict   p ← p + q
+        update    K = p / (p + r),  x ← x + K (z − x),  p ← (1 − K) p
+
+    This is filterpy's `KalmanFilter(dim_x=3, dim_z=3)` with those matrices, to rounding
+    (tests/control/test_detection.py runs both side by side). It is written out because the
+    general filter costs what matters here: `import filterpy` pulls in scipy.stats, 0.6 s in
+    every sweep worker, and a predict + update with 3×3 matrices takes about 10 µs a cycle
+    against well under 1 µs for these scalars.
+
+    Args:
+        initial_std: σ of P0 [rad]; process_variance: q per cycle [rad²].
+    """
+
+    __slots__ = ("p", "q", "x")
+
+    def __init__(self, initial_std: float, process_variance: float) -> None:
+        self.x = [0.0, 0.0, 0.0]
+        self.p = initial_std**2
+        self.q = process_variance
+
+    def predict(self) -> None:
+        self.p += self.q
+
+    def update(self, z: list[float], variance: float) -> None:
+        """Fold in a reading z with variance r = `variance` per axis."""
+        gain = self.p / (self.p + variance)
+        self.x = [x + gain * (zi - x) for x, zi in zip(self.x, z, strict=True)]
+        self.p *= 1.0 - gain
+
+    @property
+    def std(self) -> float:
+        """σ of the estimate per axis [rad]."""
+        return math.sqrt(self.p)
+
+
 class PointSurfaceDetector:
     """§4.1 detection with explicit state (the Kalman filter of the surface orientation).
 
@@ -78,6 +121,9 @@ class PointSurfaceDetector:
         torque_noise: standard deviation of the measured tcp torque per axis [N m], from the
             sensor noise and resolution.
         period: controller period T0 [s].
+        engine: `plant.engine`; `compiled` runs `update` in the compiled kernel
+            (`fcctl._sim.Detector`): one call a cycle instead of about 200 Python float
+            operations, the same numbers (tests/control/test_detection.py holds both).
     """
 
     def __init__(
@@ -86,27 +132,35 @@ class PointSurfaceDetector:
         tcp_compliance: np.ndarray,
         torque_noise: np.ndarray,
         period: float,
+        engine: str = "python",
     ) -> None:
-        from filterpy.kalman import KalmanFilter  # imports scipy.stats: only when needed
-
         self.config = config
         self.C = np.asarray(tcp_compliance)
         self.G = rotation_per_translation(self.C)
         self.torque_threshold = np.maximum(config.torque_sigmas * torque_noise, config.torque_floor)
-        kf = KalmanFilter(dim_x=3, dim_z=3)
-        kf.x = np.zeros(3)
-        kf.F = np.eye(3)
-        kf.H = np.eye(3)
-        kf.P = np.eye(3) * config.initial_std**2
-        kf.Q = np.eye(3) * config.process_std**2 * period
-        self.kf = kf
+        self.kf = SurfaceOrientationFilter(config.initial_std, config.process_std**2 * period)
         self.measurement_variance = config.measurement_std**2
         tau = config.torque_filter_time_constant
         self.torque_gain = 1.0 if tau == 0.0 else float(1.0 - np.exp(-period / tau))
         self.torque_list = [0.0, 0.0, 0.0]  # low-passed tcp torque [N m]
         self.last_torque: list[float] | None = None  # raw tcp torque of the previous cycle
         self.threshold_list = self.torque_threshold.tolist()
-        self.eye3 = np.eye(3)
+        self.kernel: Any = None
+        if engine == "compiled":
+            from fcctl.compiled import kernels
+
+            self.kernel = kernels().Detector(
+                self.G,
+                self.torque_threshold,
+                self.torque_gain,
+                config.phi1,
+                config.initial_std,
+                self.kf.q,
+                self.measurement_variance,
+                config.orientation_check,
+                *config.uncertain_std,
+                *config.deviation,
+            )
 
     def update(
         self,
@@ -124,6 +178,10 @@ class PointSurfaceDetector:
                 rotation vector in the reference frame [rad] (a reading of the surface
                 orientation when the faces are in full contact).
         """
+        if self.kernel is not None:
+            return Detection(
+                *self.kernel.update(wrench_tcp, translation_tcp, rotation_tcp, tcp_rotation_ref)
+            )
         # Three-vectors as Python floats: at one cycle every T0, numpy's per-call overhead
         # on them would cost more than the Kalman filter.
         cfg = self.config
@@ -152,16 +210,12 @@ class PointSurfaceDetector:
         kf = self.kf
         kf.predict()
         full_contact = ramp(torque_ratio, 2.0, 4.0) * quasi_static
+        reference = tcp_rotation_ref.tolist()
         if full_contact > 0.0:
-            kf.update(tcp_rotation_ref, R=self.eye3 * (self.measurement_variance / full_contact))
-        # F = H = I with isotropic P0, Q and R keep P a multiple of I: its diagonal holds the
-        # eigenvalues (an eigen-decomposition per cycle would cost more than the filter).
-        P = kf.P
-        std = math.sqrt(max(P[0, 0], P[1, 1], P[2, 2]))
-        estimate = np.asarray(kf.x, dtype=float).ravel()
-        deviation = max(
-            abs(e - r) for e, r in zip(estimate.tolist(), tcp_rotation_ref.tolist(), strict=True)
-        )
+            kf.update(reference, self.measurement_variance / full_contact)
+        std = kf.std
+        estimate = kf.x
+        deviation = max(abs(e - r) for e, r in zip(estimate, reference, strict=True))
         if cfg.orientation_check:
             condition_orientation = max(
                 ramp(std, *cfg.uncertain_std), ramp(deviation, *cfg.deviation)
@@ -174,7 +228,7 @@ class PointSurfaceDetector:
             condition_orientation=condition_orientation,
             phi0=phi0,
             rotation_error=error,
-            object_rotation=estimate.copy(),
+            object_rotation=np.array(estimate),
             object_rotation_std=std,
         )
 
