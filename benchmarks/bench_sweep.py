@@ -51,12 +51,20 @@ def main() -> None:
         spec = Path(tmp) / "bench.yaml"
         base = shipped_configs() / DEFAULT_EXPERIMENT
         spec.write_text(SPEC.format(base=base, points=args.points), encoding="utf-8")
-        sweep = load_sweep(spec)
+        loads = []
+        for _ in range(args.repeat):
+            start = time.perf_counter()
+            sweep = load_sweep(spec)
+            loads.append(time.perf_counter() - start)
         print(
             f"sweep of {len(sweep.runs)} runs of the 12 s point-surface experiment, metrics only, "
             f"median of {args.repeat} sweeps ({os.cpu_count()} cores)"
         )
         print(f"  same-process single run   {baseline:7.3f} s  = {1 / baseline:6.2f} runs/s")
+        print(
+            f"  loading the spec          {statistics.median(loads):7.3f} s  (every run's config "
+            "built and validated; not in the times below)"
+        )
         for workers in (1, 2):
             times, per_run = [], []
             for k in range(args.repeat):
