@@ -46,8 +46,8 @@ def files_read_once() -> Iterator[None]:
     design) computed once; the files are taken not to change meanwhile.
 
     A sweep builds every point from the same base experiment: without this it parsed the
-    same YAML and computed the same sensor design for each point (50 ms a point, 96 points
-    in 4.8 s). Every point still gets its own document, so overrides and located errors
+    same YAML and computed the same sensor design for each point (23 ms a point, 96 points
+    in 2.2 s; now 0.13 s). Every point still gets its own document, so overrides and located errors
     are exactly those of a fresh load.
     """
     token = _memo.set({})

@@ -37,6 +37,7 @@ from fcctl.control.desired_pose import (
     desired_offset,
     desired_pose_all_sensed,
     desired_pose_point_surface,
+    object_pose,
     select_sensed,
     tcp_displacement,
 )
@@ -123,7 +124,7 @@ class ForceController:
         self.torque_noise = torque_noise(
             self.K_s, np.array(sensor.noise_std), np.array(sensor.quantization), mount.T_s_a
         )
-        # It runs from the first contact on.
+        # §4.1 detection; it runs from the first contact on.
         self.detector = PointSurfaceDetector(
             self.detection_config, self.C_tcp, self.torque_noise, self.period, config.plant.engine
         )
@@ -237,12 +238,13 @@ class ForceController:
         wrench_tcp: np.ndarray,
         T_a_ap: pin.SE3,
         rotation_tcp: np.ndarray,
-        T_w_a: pin.SE3,
+        T_w_ap: pin.SE3,
         T_w_r: pin.SE3,
     ) -> Detection:
-        """§4.1 on this cycle's measurement ᵃT_a' (ᵃφ_a' = log₃ of its rotation); the detector
-        starts at the first contact."""
-        real_ref = pin.log3(T_w_r.actInv(T_w_a * T_a_ap).rotation)
+        """§4.1 on this cycle's measurement ᵃT_a' (ᵃφ_a' = log₃ of its rotation), with the real
+        tcp pose ʷT_a' = ʷT_a ᵃT_a' (the object pose of (10)); the detector starts at the first
+        contact."""
+        real_ref = pin.log3(T_w_r.actInv(T_w_ap).rotation)
         return self.detector.update(wrench_tcp, T_a_ap.translation, rotation_tcp, real_ref)
 
     def band_inputs(
@@ -446,7 +448,7 @@ class ForceController:
             # The programmed pose stays where contact was made, or moves (frame).
             T_w_r = self.T_w_r_contact if frame is None else frame.pose(t)
             w_d = self.desired_wrench(t)
-            T_w_o = T_w_a * T_a_ap  # (10): object_pose, with ᵃT_a' of (11) from above
+            T_w_o = object_pose(T_w_a, T_a_ap)  # (10), with ᵃT_a' of (11) from above
             T_o_d = desired_offset(self.C, w_d)  # (5)-(6)
             if self.point_surface_model:
                 raw = desired_pose_point_surface(T_w_o, T_w_r, T_o_d.translation)  # (8)-(9)
@@ -454,7 +456,7 @@ class ForceController:
                 raw = desired_pose_all_sensed(T_w_o, T_o_d)  # (7), upper row
             if self.unsensed:
                 raw = select_sensed(raw, T_w_r, self.sensed)  # (7), lower row
-            detection = self.detect(wrench_tcp, T_a_ap, rotation_tcp, T_w_a, T_w_r)
+            detection = self.detect(wrench_tcp, T_a_ap, rotation_tcp, T_w_o, T_w_r)
             bands = (
                 self.band_inputs(detection, deflection, rotation_tcp, T_w_r, T_w_a)
                 if self.stage != "none"

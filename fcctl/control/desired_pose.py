@@ -11,15 +11,15 @@ import numpy as np
 import pinocchio as pin
 
 
-def object_pose(T_w_a: pin.SE3, T_s_sp: pin.SE3, T_s_a: pin.SE3) -> pin.SE3:
-    """Object (contact) pose T_o = T_a · ᵃT_o with ᵃT_o = ˢT_a⁻¹ · ˢT_s' · ˢT_a, eq. (10)-(11).
+def object_pose(T_w_a: pin.SE3, T_a_ap: pin.SE3) -> pin.SE3:
+    """Object (contact) pose T_o = T_a · ᵃT_o, eq. (10), with ᵃT_o = ᵃT_a' the measured tcp
+    displacement of (11) (`tcp_displacement`, which the controller also needs on its own).
 
     Args:
         T_w_a: actual nominal tcp pose from forward kinematics (x_a).
-        T_s_sp: measured sensor deflection ˢT_s' (tared).
-        T_s_a: nominal tcp in the sensor frame.
+        T_a_ap: measured tcp displacement ᵃT_a' (from the tared deflection).
     """
-    return T_w_a * tcp_displacement(T_s_sp, T_s_a)
+    return T_w_a * T_a_ap
 
 
 def tcp_displacement(T_s_sp: pin.SE3, T_s_a: pin.SE3) -> pin.SE3:

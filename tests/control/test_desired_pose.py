@@ -47,7 +47,7 @@ def test_point_surface_desired_pose_is_eq15_and_16(p, phi, d, axis, pa, phr) -> 
     T_s_a = pin.SE3(np.eye(3), d)
     Cp = np.diag([1e-6, 2e-6, 3e-6])
     ftd = np.array([3.0, -5.0, 100.0])
-    T_w_o = object_pose(T_w_a, T_s_sp, T_s_a)  # (10)
+    T_w_o = object_pose(T_w_a, tcp_displacement(T_s_sp, T_s_a))  # (10)-(11)
     T_d = desired_pose_point_surface(T_w_o, T_w_r, Cp @ ftd)  # (8)-(9)
     R_a, R = T_w_a.rotation, T_s_sp.rotation
     p15 = T_w_a.translation + R_a @ p + R_a @ (R - np.eye(3)) @ d + T_w_r.rotation @ Cp @ ftd
