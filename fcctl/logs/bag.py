@@ -493,6 +493,27 @@ def _optional_encoders(
     return encoders
 
 
+def _shaped(
+    record: StageRecord, field: str, trailing: tuple[int | None, ...], joint_count: int
+) -> np.ndarray:
+    """`record.field` as an array, checked to have the trailing shape (None: the joints)."""
+    array = np.asarray(getattr(record, field))
+    expected = tuple(joint_count if n is None else n for n in trailing)
+    if array.ndim != 1 + len(expected) or array.shape[1:] != expected:
+        wanted = "".join(f", {n}" for n in expected)
+        raise LogError(f"StageRecord.{field} has shape {array.shape}, expected (n{wanted})")
+    return array
+
+
+def _typed(field: str, array: np.ndarray) -> np.ndarray:
+    """`array`, checked to be bool for the flag fields and numeric for the others."""
+    if field in _BOOL_FIELDS and array.dtype != np.bool_:
+        raise LogError(f"StageRecord.{field} must be bool, got {array.dtype}")
+    if field not in _BOOL_FIELDS and array.dtype.kind not in "iuf":
+        raise LogError(f"StageRecord.{field} must be numeric, got {array.dtype}")
+    return array
+
+
 def _checked_arrays(record: StageRecord) -> dict[str, np.ndarray]:
     """The logged arrays of `record`, with shapes and dtypes checked (the §2 groups only
     when recorded: they have no rows otherwise)."""
@@ -505,11 +526,7 @@ def _checked_arrays(record: StageRecord) -> dict[str, np.ndarray]:
     arrays: dict[str, np.ndarray] = {}
     rows: dict[bool, tuple[str, int]] = {}
     for field, trailing in _SHAPES.items():
-        array = np.asarray(getattr(record, field))
-        expected = tuple(joint_count if n is None else n for n in trailing)
-        if array.ndim != 1 + len(expected) or array.shape[1:] != expected:
-            wanted = "".join(f", {n}" for n in expected)
-            raise LogError(f"StageRecord.{field} has shape {array.shape}, expected (n{wanted})")
+        array = _shaped(record, field, trailing, joint_count)
         rate = field in PLANT_RATE
         first, count = rows.setdefault(rate, (field, len(array)))
         if len(array) != count:
@@ -517,11 +534,7 @@ def _checked_arrays(record: StageRecord) -> dict[str, np.ndarray]:
                 f"StageRecord.{field} has {len(array)} rows but {first} has {count} "
                 f"({'plant' if rate else 'controller'} rate)"
             )
-        if field in _BOOL_FIELDS and array.dtype != np.bool_:
-            raise LogError(f"StageRecord.{field} must be bool, got {array.dtype}")
-        if field not in _BOOL_FIELDS and array.dtype.kind not in "iuf":
-            raise LogError(f"StageRecord.{field} must be numeric, got {array.dtype}")
-        arrays[field] = array
+        arrays[field] = _typed(field, array)
     phase = arrays["phase"]
     if phase.size and (phase.dtype.kind == "f" or phase.min() < 0 or phase.max() > 255):
         raise LogError("StageRecord.phase must hold integers in [0, 255] (PHASE_* constants)")
@@ -529,12 +542,7 @@ def _checked_arrays(record: StageRecord) -> dict[str, np.ndarray]:
         if all(len(np.asarray(getattr(record, name))) == 0 for name in names):
             continue  # not recorded
         for field in names:
-            array = np.asarray(getattr(record, field))
-            trailing = _OPTIONAL_SHAPES[field]
-            expected = tuple(joint_count if n is None else n for n in trailing)
-            if array.ndim != 1 + len(expected) or array.shape[1:] != expected:
-                wanted = "".join(f", {n}" for n in expected)
-                raise LogError(f"StageRecord.{field} has shape {array.shape}, expected (n{wanted})")
+            array = _shaped(record, field, _OPTIONAL_SHAPES[field], joint_count)
             rate = field in PLANT_RATE
             first, count = rows[rate]
             if len(array) != count:
@@ -542,11 +550,7 @@ def _checked_arrays(record: StageRecord) -> dict[str, np.ndarray]:
                     f"StageRecord.{field} ({group}) has {len(array)} rows but {first} has "
                     f"{count} ({'plant' if rate else 'controller'} rate)"
                 )
-            if field in _BOOL_FIELDS and array.dtype != np.bool_:
-                raise LogError(f"StageRecord.{field} must be bool, got {array.dtype}")
-            if field not in _BOOL_FIELDS and array.dtype.kind not in "iuf":
-                raise LogError(f"StageRecord.{field} must be numeric, got {array.dtype}")
-            arrays[field] = array
+            arrays[field] = _typed(field, array)
     status = arrays.get("packet_status")
     if status is not None and status.size and (status.dtype.kind == "f" or status.max() > 255):
         raise LogError("StageRecord.packet_status must hold integers in [0, 255] (PACKET_*)")
