@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from fcctl.config.models import DetectionConfig
@@ -35,8 +35,32 @@ def _printed(c: tuple[float, ...], dx: float, dz: float, x: float, y: float, z: 
     return eq25, eq26, eq27
 
 
+def _term_scale(c: tuple[float, ...], dx: float, dz: float, x: float, y: float, z: float):
+    """The size of the largest term of (25)-(27) before their numerators cancel: the scale of
+    the rounding error of any evaluation of them. The results alone are no scale: (26) is
+    exactly 0 for c_x = c_z, d_x = d_z, x = z, where the model rounds to ~1e-24."""
+    cx, cy, cz, ca, cb, cg = c
+    den_y = cy + dx * dx * cg + dz * dz * ca
+    den_26 = cx * cz + dz * dz * cb * cz + dx * dx * cb * cx
+    terms = (
+        abs(dx * cg * y) / den_y,
+        abs(cb * cz * dz * x) / den_26,
+        abs(cb * cx * dx * z) / den_26,
+        abs(dz * ca * y) / den_y,
+    )
+    return max(*terms, 1e-300)
+
+
 @settings(max_examples=200, deadline=None)
 @given(c=st.tuples(*[positive] * 6), dx=lever, dz=lever, x=small, y=small, z=small)
+@example(  # (26) cancels to exactly 0 as printed; the model rounds to -1.3e-24 (found by CI)
+    c=(3.747277247576912e-4, 1e-3, 3.747277247576912e-4, 5.108459901170155e-4, 1e-7, 1.757934e-4),
+    dx=0.5,
+    dz=0.5,
+    x=4.5556497616978074e-4,
+    y=0.0,
+    z=4.5556497616978074e-4,
+)
 def test_phi0_against_the_printed_closed_forms(c, dx, dz, x, y, z) -> None:
     """For d_y = 0 and C_s = diag(c): (26) follows from the model (17)-(24) as printed; the
     printed (25) and (27) have their left-hand sides exchanged — (25) is the model's γ0 and
@@ -45,7 +69,7 @@ def test_phi0_against_the_printed_closed_forms(c, dx, dz, x, y, z) -> None:
     C_a = tcp_compliance(np.diag(c), pin.SE3(np.eye(3), np.array([dx, 0.0, dz])))
     alpha0, beta0, gamma0 = expected_rotation(C_a, np.array([x, y, z]))
     eq25, eq26, eq27 = _printed(c, dx, dz, x, y, z)
-    scale = max(abs(eq25), abs(eq26), abs(eq27), 1e-300)
+    scale = _term_scale(c, dx, dz, x, y, z)
     assert beta0 == pytest.approx(eq26, rel=1e-9, abs=1e-12 * scale)
     assert gamma0 == pytest.approx(eq25, rel=1e-9, abs=1e-12 * scale)
     assert alpha0 == pytest.approx(eq27, rel=1e-9, abs=1e-12 * scale)
