@@ -44,12 +44,23 @@ from fcctl.control.desired_pose import (
 from fcctl.control.detection import Detection, PointSurfaceDetector, torque_noise
 from fcctl.control.direct import DirectLaw, tool_natural_frequency, tune
 from fcctl.control.impedance import ImpedanceAdaptation
-from fcctl.control.reference import MovingReference, ObjectEstimate, deviation, displaced
-from fcctl.experiment.record import PHASE_APPROACH, PHASE_CONTACT, PHASE_FREE, PHASE_TARE
-from fcctl.experiment.task import Reference
-from fcctl.plant.measurement import ObjectMeasurement
-from fcctl.robot.arm import ArmKinematics, MountGeometry
-from fcctl.robot.inner_loop import LazyKnots, Segment
+from fcctl.control.reference import (
+    MovingReference,
+    ObjectEstimate,
+    Reference,
+    deviation,
+    displaced,
+)
+from fcctl.model.arm import ArmKinematics, MountGeometry
+from fcctl.ports import (
+    PHASE_APPROACH,
+    PHASE_CONTACT,
+    PHASE_FREE,
+    PHASE_TARE,
+    LazyKnots,
+    ObjectMeasurement,
+    Segment,
+)
 from fcctl.spatial import deflection_to_se3, skew, tcp_compliance, wrench_transform
 
 

@@ -21,10 +21,6 @@ import numpy as np
 #: Values of `StageRecord.status`.
 COMPLETE, FAILED, INTERRUPTED = "complete", "failed", "interrupted"
 
-#: Controller phases logged in `StageRecord.phase`: tare in free space, programmed free-space
-#: motion, approach with contact detection armed, force control in contact.
-PHASE_TARE, PHASE_FREE, PHASE_APPROACH, PHASE_CONTACT = 0, 1, 2, 3
-
 #: Order of the transforms in `StageRecord.tf` (parent, child).
 TF_CHAIN = (("world", "base"), ("base", "flange"), ("flange", "sensor"), ("sensor", "tcp"))
 

@@ -19,12 +19,12 @@ import pinocchio as pin
 from fcctl.config.models import ExperimentConfig, interface_cycles
 from fcctl.control.controller import ForceController
 from fcctl.control.direct import DirectGains
+from fcctl.control.reference import Reference
 from fcctl.errors import ConfigError, RunInterrupted, SimulationError
 from fcctl.experiment.record import COMPLETE, FAILED, INTERRUPTED, StageRecord
-from fcctl.experiment.task import Reference
+from fcctl.model.arm import ArmKinematics, MountGeometry, load_arm
 from fcctl.plant.measurement import ObjectTracker, SensorReadout
 from fcctl.plant.multibody import Plant, sensor_stiffness
-from fcctl.robot.arm import ArmKinematics, MountGeometry, load_arm
 from fcctl.robot.inner_loop import InnerLoop, JointServo, payload_model
 from fcctl.robot.interface import PacketSchedule
 from fcctl.spatial import pose7, poses_from_deflections, rotate_inverse, se3_from_config

@@ -3,11 +3,10 @@ and a vision / distance measurement of the object position (§2: delayed, at its
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from fcctl.config.models import SensorConfig, TrackingConfig
+from fcctl.ports import ObjectMeasurement
 
 
 class SensorReadout:
@@ -51,19 +50,6 @@ class SensorReadout:
         if not self.all_measured:
             reading[~self.measured] = 0.0
         return reading, saturated
-
-
-@dataclass(frozen=True)
-class ObjectMeasurement:
-    """A vision / distance measurement of the object, as the controller receives it.
-
-    Attributes:
-        time: when it was taken [s] (the controller knows its timestamp).
-        displacement: object displacement since t = 0, world frame [m] (with noise).
-    """
-
-    time: float
-    displacement: np.ndarray
 
 
 class ObjectTracker:

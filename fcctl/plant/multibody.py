@@ -25,8 +25,8 @@ from fcctl.compiled import kernels, model_joints
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import SimulationError
 from fcctl.linalg import solve
+from fcctl.model.arm import MountGeometry
 from fcctl.plant.contact import Contact, ObjectState
-from fcctl.robot.arm import MountGeometry
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

@@ -15,9 +15,7 @@ from __future__ import annotations
 
 from bisect import bisect_left
 from collections import deque
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from typing import Protocol, overload
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -25,49 +23,8 @@ import pinocchio as pin
 from fcctl.compiled import kernels, model_joints
 from fcctl.config.models import ExperimentConfig
 from fcctl.linalg import solve
-from fcctl.robot.arm import ArmKinematics, MountGeometry
-
-
-@dataclass(frozen=True)
-class Segment:
-    """A predictive trajectory segment: tcp poses ʷT_d at absolute knot times.
-
-    Attributes:
-        sent_at: controller time of the cycle that computed it [s].
-        knot_times: (H,) absolute times of the knots [s]; knot i at sent_at + (i + 1)·T0.
-        poses: H desired nominal tcp poses ʷT_d (a sequence; it may compute its knots only
-            when the robot asks for them).
-        wrench_world: desired wrench fd at the tcp, world-aligned [N, N m], for §2.1.
-    """
-
-    sent_at: float
-    knot_times: np.ndarray
-    poses: Sequence[pin.SE3]
-    wrench_world: np.ndarray
-
-
-class LazyKnots(Sequence[pin.SE3]):
-    """Knots defined by a function of their index, computed (once) when first read: the robot
-    uses two of a segment's knots per cycle, unless packets are lost."""
-
-    def __init__(self, count: int, knot: Callable[[int], pin.SE3]) -> None:
-        self._knot = knot
-        self._cache: list[pin.SE3 | None] = [None] * count
-
-    def __len__(self) -> int:
-        return len(self._cache)
-
-    @overload
-    def __getitem__(self, index: int) -> pin.SE3: ...
-    @overload
-    def __getitem__(self, index: slice) -> Sequence[pin.SE3]: ...
-    def __getitem__(self, index: int | slice) -> pin.SE3 | Sequence[pin.SE3]:
-        if isinstance(index, slice):
-            return [self[i] for i in range(*index.indices(len(self)))]
-        pose = self._cache[index]
-        if pose is None:
-            pose = self._cache[index] = self._knot(index % len(self._cache))
-        return pose
+from fcctl.model.arm import ArmKinematics, MountGeometry
+from fcctl.ports import Segment
 
 
 def payload_model(arm: pin.Model, flange_id: int, mount: MountGeometry) -> pin.Model:

@@ -87,8 +87,8 @@ def test_form_fit_bounds_the_x_drift_and_the_tilt(point_surface) -> None:
     # f_z = f_d / (1 − c_xz² / (c_xx c_zz)) (the paper's "m_y is partially compensated by f_x").
     # The statics hold with the orientation kept (stage 4.3); in `none` the tool also tilts.
     from fcctl.control.compliance import assumed_compliance
+    from fcctl.model.arm import MountGeometry
     from fcctl.plant.multibody import sensor_stiffness
-    from fcctl.robot.arm import MountGeometry
 
     C = assumed_compliance(
         "tcp_coupled", sensor_stiffness(config), MountGeometry.from_config(config).T_s_a
@@ -162,8 +162,8 @@ def test_an_environment_term_in_the_assumed_compliance_biases_the_force() -> Non
     the contact as it already yielded, so an environment term adds to the commanded offset
     without adding to the spring that makes the force: f = f_d (1 + c_env / c_z) along z."""
     from fcctl.control.compliance import assumed_compliance
+    from fcctl.model.arm import MountGeometry
     from fcctl.plant.multibody import sensor_stiffness
-    from fcctl.robot.arm import MountGeometry
 
     coupled = ["controller.compliance_model=tcp_coupled", "task.duration=6.0"]
     base = load_experiment(None, coupled).config

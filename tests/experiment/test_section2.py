@@ -13,8 +13,8 @@ from fcctl.config import load_experiment
 from fcctl.config.models import servo_time_constant
 from fcctl.control.direct import servo_delay, tool_natural_frequency
 from fcctl.experiment.run_dir import measure_stage
+from fcctl.model.arm import MountGeometry
 from fcctl.plant.multibody import sensor_stiffness
-from fcctl.robot.arm import MountGeometry
 
 SECTION2 = Path(__file__).resolve().parents[2] / "configs" / "section2"
 

@@ -8,8 +8,8 @@ import pytest
 
 from fcctl.config import load_experiment
 from fcctl.experiment.metrics import pose_deviation
-from fcctl.experiment.record import PHASE_CONTACT
 from fcctl.experiment.runner import Setup, run_stage
+from fcctl.ports import PHASE_CONTACT
 
 
 def test_inverse_kinematics_round_trips() -> None:
