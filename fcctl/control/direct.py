@@ -25,6 +25,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from fcctl.config.models import ExperimentConfig, servo_time_constant
 
@@ -115,3 +116,61 @@ class DirectLaw:
         self.error_sum += error
         self.offset += self.gains.kp * error + self.gains.ki * self.error_sum
         return self.offset
+
+
+class DirectContact:
+    """Direct control in contact: the next commanded pose and its one- or two-knot segment.
+
+    Args:
+        law: the tuned increment law.
+        axes: indices of the controlled translational tcp axes.
+        period: interface period T0 [s].
+        knot_delay: cycles from sending to execution (latency + 1): the target takes effect
+            one period after it arrives; no prediction.
+        increment: `execution: increment`: a second knot one more increment on gives the
+            robot's interpolator the increment's rate.
+    """
+
+    def __init__(
+        self, law: DirectLaw, axes: list[int], period: float, knot_delay: int, increment: bool
+    ) -> None:
+        self.law = law
+        self.axes = axes
+        self.period = period
+        self.knot_delay = knot_delay
+        self.increment = increment
+
+    @property
+    def gains(self) -> DirectGains:
+        return self.law.gains
+
+    def step(
+        self,
+        t: float,
+        T_w_r: pin.SE3,
+        T_w_a: pin.SE3,
+        wrench_tcp: np.ndarray,
+        w_d: np.ndarray,
+        previous: pin.SE3,
+    ) -> tuple[pin.SE3, list[pin.SE3], np.ndarray]:
+        """The commanded pose x_r displaced by the integrated increments along the controlled
+        tcp axes (the others hold the reference), and the segment's knots and times.
+
+        Args:
+            t: now [s]; T_w_r, T_w_a: reference and actual nominal tcp poses.
+            wrench_tcp, w_d: measured and desired tcp wrench [N, N m].
+            previous: the pose commanded in the previous cycle.
+        """
+        error = np.zeros(3)
+        axes = self.axes
+        error[axes] = (w_d[:3] - wrench_tcp[:3])[axes]
+        offset_tcp = self.law.step(error)
+        R_ra = T_w_r.rotation.T @ T_w_a.rotation
+        T_w_d = pin.SE3(T_w_r.rotation, T_w_r.translation + T_w_r.rotation @ (R_ra @ offset_tcp))
+        if self.increment:
+            knots = [T_w_d, T_w_d * (previous.inverse() * T_w_d)]
+            knot_times = t + self.period * np.array([self.knot_delay, self.knot_delay + 1])
+        else:
+            knots = [T_w_d]
+            knot_times = np.array([t + self.knot_delay * self.period])
+        return T_w_d, knots, knot_times

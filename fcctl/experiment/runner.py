@@ -25,6 +25,7 @@ from fcctl.experiment.record import COMPLETE, FAILED, INTERRUPTED, StageRecord
 from fcctl.model.arm import ArmKinematics, MountGeometry, load_arm
 from fcctl.plant.measurement import ObjectTracker, SensorReadout
 from fcctl.plant.multibody import Plant, sensor_stiffness
+from fcctl.ports import RobotState, SensorReading
 from fcctl.robot.inner_loop import InnerLoop, JointServo, payload_model
 from fcctl.robot.interface import PacketSchedule
 from fcctl.spatial import pose7, poses_from_deflections, rotate_inverse, se3_from_config
@@ -219,7 +220,9 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
                 else None
             )
             c0 = wallclock.perf_counter()
-            out = controller.cycle(t, reading, q_measured, measurement)
+            out = controller.cycle(
+                RobotState(t, q_measured), SensorReading(t, reading, saturated), measurement
+            )
             cycle_seconds[i_cycle] = wallclock.perf_counter() - c0
             inner.send(out.segment, packets.delay_cycles(i_cycle))
             try:

@@ -18,10 +18,6 @@ from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import Writer
 
 from fcctl.experiment.record import (
-    PHASE_APPROACH,
-    PHASE_CONTACT,
-    PHASE_FREE,
-    PHASE_TARE,
     PLANT_RATE,
     TF_CHAIN,
     StageRecord,
@@ -35,6 +31,7 @@ from fcctl.logs import (
     typestore,
     write_stage,
 )
+from fcctl.ports import PHASE_APPROACH, PHASE_CONTACT, PHASE_FREE, PHASE_TARE
 
 from .conftest import random_record
 

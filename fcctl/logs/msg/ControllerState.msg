@@ -3,7 +3,7 @@
 # simulation time of the interface instant, header.frame_id is "tcp" (nominal tcp a).
 # Wrenches are (force [N], torque [N m]); rotations are rotation vectors [rad].
 
-# Values of phase (fcctl.experiment.record.PHASE_*).
+# Values of phase (fcctl.ports.PHASE_*).
 uint8 PHASE_TARE=0
 uint8 PHASE_FREE=1
 uint8 PHASE_APPROACH=2
