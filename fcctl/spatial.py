@@ -1,4 +1,4 @@
-"""Poses, twists, wrenches and compliances in the paper's frames (DESIGN.md §2).
+"""Poses, twists, wrenches and compliances in the paper's frames (docs/design.md §2).
 
 `T_x_y` is the paper's ˣT_y (maps coordinates in y into x), a `pin.SE3`. 6-vectors are
 (translation, rotation) or (force, torque). Rotations go through `pin.exp3` / `pin.log3`.
@@ -6,22 +6,36 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Protocol
+
 import numpy as np
 import pinocchio as pin
-
-from fcctl.config.models import PoseConfig
 
 AXES = ("x", "y", "z", "α", "β", "γ")
 
 
-def se3(
-    position: np.ndarray | tuple[float, ...], rotvec: np.ndarray | tuple[float, ...]
-) -> pin.SE3:
+def se3(position: np.ndarray | Sequence[float], rotvec: np.ndarray | Sequence[float]) -> pin.SE3:
     """SE3 from a translation [m] and a rotation vector [rad]."""
     return pin.SE3(pin.exp3(np.asarray(rotvec, dtype=float)), np.asarray(position, dtype=float))
 
 
-def se3_from_config(pose: PoseConfig) -> pin.SE3:
+class PoseValues(Protocol):
+    """A pose as a config gives it (`fcctl.config.models.PoseConfig`)."""
+
+    @property
+    def position(self) -> Sequence[float]:
+        """Translation [m]."""
+        ...
+
+    @property
+    def rotvec(self) -> Sequence[float]:
+        """Rotation vector [rad]."""
+        ...
+
+
+def se3_from_config(pose: PoseValues) -> pin.SE3:
+    """SE3 from a config's pose (position [m], rotation vector [rad])."""
     return se3(pose.position, pose.rotvec)
 
 
