@@ -7,6 +7,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from fcctl.config.common import Matrix6
+from fcctl.config.controller import STAGES, Stage
+from fcctl.config.derived import resolve_derived
+from fcctl.config.experiment import ExperimentConfig
 from fcctl.config.loader import (
     DEFAULT_EXPERIMENT,
     YamlDocument,
@@ -19,15 +23,6 @@ from fcctl.config.loader import (
     shipped_configs,
     validate,
 )
-from fcctl.config.models import (
-    STAGES,
-    ExperimentConfig,
-    Matrix6,
-    Stage,
-    cross_field_problems,
-    resolve_derived,
-)
-from fcctl.errors import ConfigError, Problem
 
 __all__ = [
     "STAGES",
@@ -64,14 +59,7 @@ def load_experiment(
         path = shipped_configs() / DEFAULT_EXPERIMENT
     doc = read_yaml(path)
     apply_overrides(doc, overrides)
-    config = validate(doc, ExperimentConfig)
-    problems = []
-    config = resolve_derived(config)
-    for dotted, message in cross_field_problems(config):
-        location, _ = doc.locate(tuple(dotted.split(".")))
-        problems.append(Problem(location, dotted, message))
-    if problems:
-        raise ConfigError(problems)
+    config = resolve_derived(validate(doc, ExperimentConfig))
     return LoadedExperiment(_resolve_files(config, doc), doc.source)
 
 

@@ -22,6 +22,7 @@ from ruamel.yaml import YAML
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.error import MarkedYAMLError, YAMLError
 
+from fcctl.config.common import CROSS_SECTION_ERROR
 from fcctl.errors import ConfigError, Location, Problem
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
@@ -297,6 +298,11 @@ def validate(doc: YamlDocument, model: type[ModelT]) -> ModelT:
     except ValidationError as exc:
         problems = []
         for err in exc.errors(include_url=False):
+            if err["type"] == CROSS_SECTION_ERROR:  # several problems, each at its own field
+                for dotted, message in err["ctx"]["problems"]:
+                    location, path = doc.locate((*err["loc"], *dotted.split(".")))
+                    problems.append(Problem(location, path, message))
+                continue
             location, path = doc.locate(err["loc"], at_key=err["type"] == "extra_forbidden")
             problems.append(Problem(location, path, _message(err)))
         raise ConfigError(problems) from None

@@ -21,94 +21,24 @@ Aᵀb = K ʳx_e + u_{−1} c, with c precomputed.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
-from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded
+from scipy.linalg import cho_solve_banded, cholesky_banded
 
-#: A DOF whose normal matrix has a Cholesky pivot ratio (smallest²/largest²) below this is
-#: treated as singular: the solution would be dominated by round-off.
-RCOND_LIMIT = 1e-12
+# The problem's rows and normal equations live with the config, which checks them on load.
+from fcctl.config.impedance_equations import (
+    RCOND_LIMIT,
+    equation_rows,
+    normal_equations,
+    singular_axes,
+)
 
-AXES = ("x", "y", "z", "alpha", "beta", "gamma")
-
-
-def equation_rows(
-    stiffness: float, damping: float, inertia: float, horizon: int, period: float
-) -> Iterator[tuple[dict[int, float], float, bool]]:
-    """The rows of eq. (1)-(3) for one DOF: ({column: coefficient}, past coefficient, is_K).
-
-    Columns are u_0..u_n; u_{−1} (the past value) has its own coefficient; u_{n+1} is u_n.
-    A K row's right-hand side is ʳx_e(k+i); every other row's is 0.
-    """
-    n = horizon
-    d = damping / (2.0 * period)
-    m = inertia / period**2
-
-    def column(j: int) -> int:
-        return min(j, n)  # u_{n+1} = u_n: at rest at the end of the horizon
-
-    for i in range(n + 1):
-        yield {i: stiffness}, 0.0, True  # (1)
-        first = ((i + 1, 1.0), (i - 1, -1.0))  # (2): central difference
-        second = ((i + 1, 1.0), (i, -2.0), (i - 1, 1.0))  # (3): second difference
-        for scale, terms in ((d, first), (m, second)):
-            if scale == 0.0:
-                continue
-            row: dict[int, float] = {}
-            past = 0.0
-            for j, a in terms:
-                if j < 0:
-                    past += scale * a
-                else:
-                    row[column(j)] = row.get(column(j), 0.0) + scale * a
-            yield row, past, False  # (2) or (3)
-
-
-def normal_equations(
-    stiffness: float, damping: float, inertia: float, horizon: int, period: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """AᵀA of one DOF in upper banded storage (3, n + 1), and c with Aᵀb = K ʳx_e + u_{−1} c."""
-    size = horizon + 1
-    band = np.zeros((3, size))  # band[2 + i − j, j] = N[i, j] for i ≤ j ≤ i + 2
-    past = np.zeros(size)
-    for row, past_coefficient, _ in equation_rows(stiffness, damping, inertia, horizon, period):
-        items = sorted(row.items())
-        for a, (i, ai) in enumerate(items):
-            for j, aj in items[a:]:
-                band[2 + i - j, j] += ai * aj
-            past[i] -= ai * past_coefficient  # moved to the right-hand side
-    return band, past
-
-
-def singular_axes(
-    stiffness: np.ndarray,
-    damping: np.ndarray,
-    inertia: np.ndarray,
-    horizon: int,
-    period: float,
-) -> list[str]:
-    """Why the problem of each DOF is singular, as messages; empty when all are regular."""
-    problems = []
-    for j, axis in enumerate(AXES):
-        K, D, M = float(stiffness[j]), float(damping[j]), float(inertia[j])
-        if K == 0.0 and D == 0.0 and M == 0.0:
-            problems.append(f"{axis}: K = D = M = 0 leaves ʳx_d free (no equation pins it)")
-            continue
-        band, _ = normal_equations(K, D, M, horizon, period)
-        try:
-            factor = cholesky_banded(band, lower=False, check_finite=False)
-        except LinAlgError:
-            problems.append(f"{axis}: the normal matrix is not positive definite")
-            continue
-        pivots = factor[2] ** 2
-        ratio = float(pivots.min() / pivots.max())
-        if not ratio > RCOND_LIMIT:
-            problems.append(
-                f"{axis}: numerically singular (Cholesky pivot ratio {ratio:.2g}, K = {K:g}, "
-                f"D = {D:g} s, M = {M:g} s²)"
-            )
-    return problems
+__all__ = [
+    "RCOND_LIMIT",
+    "ImpedanceAdaptation",
+    "equation_rows",
+    "normal_equations",
+    "singular_axes",
+]
 
 
 class ImpedanceAdaptation:
