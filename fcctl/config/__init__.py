@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from fcctl.config import sensor_design_file
 from fcctl.config.common import Matrix6
 from fcctl.config.controller import STAGES, Stage
 from fcctl.config.derived import resolve_derived
@@ -80,9 +81,9 @@ def _resolve_files(config: ExperimentConfig, doc: YamlDocument) -> ExperimentCon
 
 def _read_sensor_design(path: Path) -> tuple[Matrix6, tuple[float, ...] | None]:
     """Stiffness (and range) from a `fcctl design-sensor` result or a design spec."""
-    from fcctl.sensor_design import stiffness_from_design_file
-
-    return read_once(("sensor design", str(path)), lambda: stiffness_from_design_file(path))
+    return read_once(
+        ("sensor design", str(path)), lambda: sensor_design_file.stiffness_from_design_file(path)
+    )
 
 
 def resolved_yaml(config: ExperimentConfig) -> str:

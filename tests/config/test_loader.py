@@ -186,7 +186,7 @@ def test_a_load_inside_files_read_once_equals_a_fresh_one_and_leaves_no_trace() 
     the sensor design is computed once."""
     from unittest import mock
 
-    import fcctl.sensor_design as design
+    from fcctl.config import sensor_design_file as design
 
     fresh = load_experiment(None, ["contact.friction.coefficient=0.3"]).config
     with (
