@@ -7,6 +7,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from fcctl.config import sensor_design_file
+from fcctl.config.common import Matrix6
+from fcctl.config.controller import STAGES, Stage
+from fcctl.config.derived import resolve_derived
+from fcctl.config.experiment import ExperimentConfig
 from fcctl.config.loader import (
     DEFAULT_EXPERIMENT,
     YamlDocument,
@@ -19,15 +24,6 @@ from fcctl.config.loader import (
     shipped_configs,
     validate,
 )
-from fcctl.config.models import (
-    STAGES,
-    ExperimentConfig,
-    Matrix6,
-    Stage,
-    cross_field_problems,
-    resolve_derived,
-)
-from fcctl.errors import ConfigError, Problem
 
 __all__ = [
     "STAGES",
@@ -64,14 +60,7 @@ def load_experiment(
         path = shipped_configs() / DEFAULT_EXPERIMENT
     doc = read_yaml(path)
     apply_overrides(doc, overrides)
-    config = validate(doc, ExperimentConfig)
-    problems = []
-    config = resolve_derived(config)
-    for dotted, message in cross_field_problems(config):
-        location, _ = doc.locate(tuple(dotted.split(".")))
-        problems.append(Problem(location, dotted, message))
-    if problems:
-        raise ConfigError(problems)
+    config = resolve_derived(validate(doc, ExperimentConfig))
     return LoadedExperiment(_resolve_files(config, doc), doc.source)
 
 
@@ -92,9 +81,9 @@ def _resolve_files(config: ExperimentConfig, doc: YamlDocument) -> ExperimentCon
 
 def _read_sensor_design(path: Path) -> tuple[Matrix6, tuple[float, ...] | None]:
     """Stiffness (and range) from a `fcctl design-sensor` result or a design spec."""
-    from fcctl.sensor_design import stiffness_from_design_file
-
-    return read_once(("sensor design", str(path)), lambda: stiffness_from_design_file(path))
+    return read_once(
+        ("sensor design", str(path)), lambda: sensor_design_file.stiffness_from_design_file(path)
+    )
 
 
 def resolved_yaml(config: ExperimentConfig) -> str:
