@@ -21,9 +21,9 @@ from typing import Any
 import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from fcctl.experiment.record import TF_CHAIN, StageRecord
 from fcctl.logs import CONTROLLER_STATE, TOPICS, typestore, write_stage
-from fcctl.logs.bag import _encode, _write_bag
+from fcctl.logs.writer import _encode, _write_bag
+from fcctl.signals import TF_CHAIN, StageRecord
 
 REPEATS = 5
 N_CONTROLLER, N_PLANT = 1200, 12000

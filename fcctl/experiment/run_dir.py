@@ -166,7 +166,7 @@ def simulate(
         ConfigError: bad output directory or a set-up that cannot be built (the directory is
             removed again if this call created it).
     """
-    from fcctl.logs.bag import write_stage
+    from fcctl.logs import write_stage
 
     config = loaded.config
     created = prepare_directory(out, overwrite)

@@ -8,6 +8,8 @@ numpy: a template row holds everything constant (encapsulation header, string an
 lengths, string bytes, padding, constant numbers), a structured dtype with explicit offsets
 writes the per-message columns into it. The result is byte-identical to
 `Typestore.serialize_cdr(msg, msgtype)` (little endian), which the tests check per type.
+`CdrLayout.decode` is the inverse: N messages of the layout back to back, checked against the
+template, viewed through the same dtype as columns.
 
 Layout rules (plain CDR / XCDR1 as rosbags and Fast-CDR write it): a 4-byte encapsulation
 header ``00 01 00 00`` (CDR little endian); every primitive is aligned to its own size (at
@@ -161,6 +163,11 @@ class CdrLayout:
         )
         self._variable = variable
         self._write_constants()
+        # The bytes every message of the layout shares (all but the variable slots).
+        shared = np.ones(self.size, dtype=bool)
+        for slot in variable:
+            shared[slot.offset : slot.offset + slot.dtype.itemsize * (slot.count or 1)] = False
+        self._shared = shared
 
     @property
     def fields(self) -> dict[str, FieldSpec]:
@@ -381,3 +388,42 @@ class CdrLayout:
             view[name] = arrays[slot.path][rows]
         offsets = np.arange(count + 1, dtype=np.int64) * self.size
         return EncodedMessages(buffer.tobytes(), offsets)
+
+    # -- decoding ---------------------------------------------------------------------------
+
+    def decode(self, data: bytes, n: int) -> dict[str, np.ndarray]:
+        """The columns of `n` messages of this layout, serialized back to back (`encode`'s
+        inverse).
+
+        Args:
+            data: the messages, each with its encapsulation header, ``n * size`` bytes.
+            n: number of messages.
+
+        Returns:
+            One array per non-constant field (see `columns`), shape (n, *shape), of the
+            field's dtype (`PRIMITIVE_DTYPES`).
+
+        Raises:
+            LogError: `data` does not hold `n` messages of this layout: another size, or a
+                constant (string, sequence length, constant number, padding) that differs
+                from the layout's.
+        """
+        if len(data) != n * self.size:
+            raise LogError(
+                f"{self.msgtype}: {len(data)} bytes are not {n} messages of {self.size} bytes"
+            )
+        buffer = np.frombuffer(data, dtype=np.uint8).reshape(n, self.size)
+        template = np.frombuffer(bytes(self._template), dtype=np.uint8)
+        if n and not np.array_equal(
+            buffer[:, self._shared],
+            np.broadcast_to(template[self._shared], (n, self._shared.sum())),
+        ):
+            raise LogError(f"{self.msgtype}: messages differ from the layout's constants")
+        view = buffer.view(self._dtype)[:, 0]
+        columns: dict[str, np.ndarray] = {}
+        for path, spec in self.columns.items():
+            columns[path] = np.empty((n, *spec.shape), dtype=PRIMITIVE_DTYPES[spec.basetype])
+        for slot, name in zip(self._variable, self._dtype.names or (), strict=True):
+            rows: tuple[Any, ...] = (slice(None), *slot.index)
+            columns[slot.path][rows] = view[name]
+        return columns

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fcctl.experiment.record import FAILED, TF_CHAIN, StageRecord
+from fcctl.signals import FAILED, TF_CHAIN, StageRecord
 
 JOINTS = ("joint_a1", "joint_a2", "joint_a3", "joint_a4", "joint_a5", "joint_a6")
 

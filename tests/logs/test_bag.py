@@ -7,7 +7,6 @@ import json
 import os
 import subprocess
 import sys
-from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
@@ -17,15 +16,6 @@ from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import Writer
 
-from fcctl.experiment.record import (
-    PHASE_APPROACH,
-    PHASE_CONTACT,
-    PHASE_FREE,
-    PHASE_TARE,
-    PLANT_RATE,
-    TF_CHAIN,
-    StageRecord,
-)
 from fcctl.logs import (
     CONTROLLER_STATE,
     TOPICS,
@@ -34,6 +24,16 @@ from fcctl.logs import (
     read_topic,
     typestore,
     write_stage,
+)
+from fcctl.signals import (
+    PHASE_APPROACH,
+    PHASE_CONTACT,
+    PHASE_FREE,
+    PHASE_TARE,
+    PLANT_RATE,
+    SIGNALS,
+    TF_CHAIN,
+    StageRecord,
 )
 
 from .conftest import random_record
@@ -63,19 +63,20 @@ def assert_same_record(read: StageRecord, written: StageRecord, plant_decimation
     )
     assert read.joint_names == written.joint_names
     every = slice(None, None, plant_decimation)
-    for f in fields(StageRecord):
-        want = getattr(written, f.name)
-        if not isinstance(want, np.ndarray) or f.name in NOT_LOGGED:
+    for signal in SIGNALS:
+        name = signal.name
+        want = getattr(written, name)
+        if name in NOT_LOGGED:
             continue
-        if f.name in PLANT_RATE:
+        if name in PLANT_RATE:
             want = want[every]
-        got = getattr(read, f.name)
-        assert got.shape == want.shape, f.name
-        assert got.dtype == want.dtype, f.name
-        if f.name in TIMES:
-            np.testing.assert_allclose(got, want, rtol=0, atol=1e-9, err_msg=f.name)
+        got = getattr(read, name)
+        assert got.shape == want.shape, name
+        assert got.dtype == want.dtype, name
+        if name in TIMES:
+            np.testing.assert_allclose(got, want, rtol=0, atol=1e-9, err_msg=name)
         else:
-            np.testing.assert_array_equal(got, want, err_msg=f.name, strict=True)
+            np.testing.assert_array_equal(got, want, err_msg=name, strict=True)
 
 
 # -- (a) round trip -------------------------------------------------------------------------

@@ -9,10 +9,10 @@ import pytest
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
-from fcctl.experiment.record import OPTIONAL_GROUPS
 from fcctl.logs import TOPICS, LogError, read_stage, write_stage
-from fcctl.logs.bag import OPTIONAL_TOPICS
+from fcctl.logs.topics import OPTIONAL_TOPICS
 from fcctl.logs.types import IMPEDANCE_STATE, INTERFACE_STATE, OBJECT_TRACKING
+from fcctl.signals import OPTIONAL_GROUPS
 
 from .conftest import random_record
 from .test_bag import assert_same_record

@@ -1,0 +1,204 @@
+"""Reading stage bags back: `read_stage` into a `StageRecord`, `read_topic` as messages.
+
+`read_stage` reads the raw messages with rosbags' rosbag2 `Reader` and decodes each topic in
+bulk with the same `CdrLayout` the writer encoded it with (`fcctl.logs.topics`): the messages
+of a topic are laid out identically, so the topic's bytes are one array of rows viewed as
+columns. A topic whose messages do not match the layout (not written by `write_stage`) is
+deserialized message by message with rosbags instead, to the same columns.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.rosbag2 import Reader, ReaderError
+from ruamel.yaml import YAML, YAMLError
+
+from fcctl.logs.cdr import PRIMITIVE_DTYPES, CdrLayout
+from fcctl.logs.errors import LogError
+from fcctl.logs.topics import (
+    ALL_TOPICS,
+    KEY_JOINT_NAMES,
+    KEY_MESSAGE,
+    KEY_STAGE,
+    KEY_STATUS,
+    TOPICS,
+    Topic,
+)
+from fcctl.logs.types import typestore
+from fcctl.signals import CONTROLLER, PLANT, SIGNALS, TIME, StageRecord
+
+
+def read_stage(path: Path) -> StageRecord:
+    """Read a bag written by `write_stage` back into a `StageRecord`.
+
+    Plant-rate arrays hold the samples that were written (every `plant_decimation`-th). Times
+    are the log times [ns] converted to s. ``deflection`` (the true sensor deflection) is not
+    logged and comes back as NaN, shape (n_p, 6). An optional group whose topics the bag
+    lacks was not recorded: its arrays have no rows.
+
+    Args:
+        path: rosbag2 directory written by `write_stage`.
+
+    Returns:
+        The record; stage, status and message from the bag's custom_data.
+
+    Raises:
+        LogError: the bag cannot be read, lacks a topic of `TOPICS` or fcctl's custom_data.
+    """
+    path = Path(path)
+    custom = _custom_data_of(path)
+    raw = _read_raw(
+        path, [t.name for t in TOPICS], [t.name for t in ALL_TOPICS if t.group is not None]
+    )
+    store = typestore()
+    try:
+        stage, status, message = custom[KEY_STAGE], custom[KEY_STATUS], custom[KEY_MESSAGE]
+        joint_names = tuple(json.loads(custom[KEY_JOINT_NAMES]))
+        joint_messages = raw["/joint_states"][1]
+        if joint_messages:  # the names the messages carry
+            first: Any = store.deserialize_cdr(joint_messages[0], "sensor_msgs/msg/JointState")
+            joint_names = tuple(first.name)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise LogError(f"{path}: custom_data lacks fcctl's keys or is malformed: {exc}") from exc
+
+    joint_count = len(joint_names)
+    arrays: dict[str, np.ndarray] = {}
+    for rate, name in TIME.items():
+        clock = next(t for t in TOPICS if t.plant_rate == (rate == PLANT))
+        arrays[name] = raw[clock.name][0] / 1e9
+    for topic in ALL_TOPICS:
+        if topic.name not in raw:
+            continue  # an optional group that was not recorded
+        layout = topic.layout(store, stage, joint_names)
+        columns = _columns(topic, layout, raw[topic.name][1], path)
+        n = len(raw[topic.name][0])
+        for binding in topic.bindings(layout, joint_count):
+            signal = binding.signal
+            shape = signal.sample_shape(joint_count)
+            ((first, _, width), *_) = binding.columns
+            if width is None:
+                arrays[signal.name] = columns[first].astype(signal.dtype, copy=False)
+                continue
+            array = np.empty((n, *shape), dtype=signal.dtype)
+            for column, start, span in binding.columns:
+                if span:
+                    array[..., start : start + span] = columns[column]
+                else:
+                    array[..., start] = columns[column]
+            arrays[signal.name] = array
+    rows = {CONTROLLER: len(arrays[TIME[CONTROLLER]]), PLANT: len(arrays[TIME[PLANT]])}
+    for signal in SIGNALS:
+        if not signal.logged:  # comes back as unknown
+            shape = (rows[signal.rate], *signal.sample_shape(joint_count))
+            arrays[signal.name] = np.full(shape, np.nan, dtype=signal.dtype)
+    return StageRecord(stage, joint_names, status, message, **arrays)
+
+
+def _columns(
+    topic: Topic, layout: CdrLayout, messages: Sequence[bytes], path: Path
+) -> dict[str, np.ndarray]:
+    """The layout's columns of a topic's raw messages: decoded in bulk when they have the
+    layout, else deserialized one by one."""
+    try:
+        return layout.decode(b"".join(messages), len(messages))
+    except LogError:
+        pass
+    store = typestore()
+    try:
+        decoded = [store.deserialize_cdr(m, topic.msgtype) for m in messages]
+        return {
+            column: np.array(
+                [_walk(m, column.split(".")) for m in decoded],
+                dtype=PRIMITIVE_DTYPES[spec.basetype],
+            ).reshape(len(decoded), *spec.shape)
+            for column, spec in layout.columns.items()
+        }
+    except (AttributeError, TypeError, ValueError) as exc:
+        raise LogError(f"{path}: {topic.name} does not hold fcctl's fields: {exc}") from exc
+
+
+def _walk(message: Any, names: Sequence[str]) -> Any:
+    """The value at a dotted field path; a sequence of messages on the way maps over them."""
+    value = message
+    for i, name in enumerate(names):
+        if isinstance(value, list):
+            return [_walk(item, names[i:]) for item in value]
+        value = getattr(value, name)
+    return value
+
+
+def _read_raw(
+    path: Path, names: Sequence[str], optional: Sequence[str] = ()
+) -> dict[str, tuple[np.ndarray, list[bytes]]]:
+    """Log times [ns] and raw messages of each topic in `names`, and of those in `optional`
+    that the bag has, in one pass over the bag."""
+    try:
+        with Reader(path) as reader:
+            wanted = [c for c in reader.connections if c.topic in {*names, *optional}]
+            present = {c.topic for c in wanted}
+            if missing := sorted(set(names) - present):
+                raise LogError(f"{path}: no topic {', '.join(missing)} in the bag")
+            stamps: dict[str, list[int]] = {n: [] for n in (*names, *optional) if n in present}
+            messages: dict[str, list[bytes]] = {n: [] for n in stamps}
+            for connection, stamp, raw in reader.messages(connections=wanted):
+                stamps[connection.topic].append(stamp)
+                messages[connection.topic].append(raw)
+    except (ReaderError, OSError) as exc:
+        raise LogError(f"cannot read the bag {path}: {exc}") from exc
+    return {n: (np.array(stamps[n], dtype=np.int64), messages[n]) for n in stamps}
+
+
+def read_topic(path: Path, topic: str) -> tuple[np.ndarray, list[Any]]:
+    """All messages of one topic of a bag, in log-time order.
+
+    Args:
+        path: rosbag2 directory.
+        topic: topic name, e.g. ``/fcctl/controller/state``.
+
+    Returns:
+        (int64 log times [ns], deserialized rosbags message objects).
+
+    Raises:
+        LogError: the bag cannot be read or has no such topic.
+    """
+    path = Path(path)
+    stamps: list[int] = []
+    messages: list[Any] = []
+    try:
+        with AnyReader([path], default_typestore=typestore()) as reader:
+            wanted = [c for c in reader.connections if c.topic == topic]
+            if not wanted:
+                raise LogError(f"{path}: no topic {topic} in the bag")
+            deserialize = reader.deserialize
+            for connection, stamp, raw in reader.messages(connections=wanted):
+                stamps.append(stamp)
+                messages.append(deserialize(raw, connection.msgtype))
+    except (AnyReaderError, ReaderError, OSError) as exc:
+        raise LogError(f"cannot read the bag {path}: {exc}") from exc
+    return np.array(stamps, dtype=np.int64), messages
+
+
+def pose_rows(messages: Sequence[Any]) -> np.ndarray:
+    """(x, y, z, qx, qy, qz, qw) rows of PoseStamped messages, shape (n, 7)."""
+    rows = [
+        (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
+        for p, q in ((m.pose.position, m.pose.orientation) for m in messages)
+    ]
+    return np.array(rows, dtype=np.float64).reshape(-1, 7)
+
+
+def _custom_data_of(path: Path) -> dict[str, str]:
+    # rosbags' Reader keeps custom_data only in a private attribute; metadata.yaml is public.
+    metadata = path / "metadata.yaml"
+    try:
+        loaded = YAML(typ="safe").load(metadata.read_text(encoding="utf-8"))
+        custom = loaded["rosbag2_bagfile_information"].get("custom_data") or {}
+    except (OSError, YAMLError, KeyError, TypeError, AttributeError) as exc:
+        raise LogError(f"cannot read the bag metadata {metadata}: {exc}") from exc
+    return {str(k): str(v) for k, v in custom.items()}

@@ -1,0 +1,327 @@
+"""Writing one stage as a rosbag2 directory (MCAP storage, CDR, ros2msg schemas).
+
+`write_stage` checks the record against the signal table, encodes every topic in bulk with its
+`CdrLayout` (`fcctl.logs.topics`) and writes the messages through the rosbags `Writer` in one
+pass, in global time order. Timestamps are simulation time in ns, and every message's header
+stamp equals its log time.
+
+A failed write leaves no directory at the target: the bag is written into a fresh staging
+directory ``<directory>/<name>.<random>.partial/<name>/`` (so that the MCAP file inside is
+already called ``<name>.mcap``), moved to ``<directory>/<name>`` once it is complete, and the
+staging directory is deleted on any error. A process killed mid-write leaves only the
+``*.partial`` directory behind.
+"""
+
+from __future__ import annotations
+
+import gc
+import json
+import shutil
+import tempfile
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager, suppress
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+
+from fcctl.logs.cdr import EncodedMessages
+from fcctl.logs.errors import LogError
+from fcctl.logs.topics import (
+    ALL_TOPICS,
+    KEY_DECIMATION,
+    KEY_FORMAT,
+    KEY_JOINT_NAMES,
+    KEY_MESSAGE,
+    KEY_STAGE,
+    KEY_STATUS,
+    LOG_FORMAT,
+    Topic,
+    split_stamps,
+    stamp_columns,
+)
+from fcctl.logs.types import typestore
+from fcctl.signals import CONTROLLER, OPTIONAL_GROUPS, PLANT, PLANT_RATE, SIGNALS, TIME, Signal
+
+if TYPE_CHECKING:
+    from rosbags.typesys.store import Typestore
+
+    from fcctl.signals import StageRecord
+
+# Highest stamp a builtin_interfaces/Time holds (int32 seconds).
+_MAX_TIME = float(2**31 - 1)
+
+
+def write_stage(
+    record: StageRecord,
+    directory: Path,
+    name: str,
+    *,
+    plant_decimation: int = 1,
+) -> Path:
+    """Write one stage as the rosbag2 directory ``directory/name`` (metadata.yaml + name.mcap).
+
+    Topics and frames are those of `fcctl.logs.topics` (docs/design.md §5), their fields the
+    signals of `fcctl.signals.SIGNALS`. Poses are in frame ``world``, the measured deflection
+    ˢT_s' in ``sensor`` (child ``sensor_moving``), the contact wrench and the controller state
+    in ``tcp``, joint states in ``base``; ``/tf`` carries the transforms of `TF_CHAIN`. Log
+    time and header stamp of every message are the simulation time [ns], rounded to the
+    nearest ns. ``record.deflection`` (the true sensor deflection) is not logged. The stage
+    name, status, message, joint names and the decimation are stored in the
+    bag's custom_data (``fcctl.stage``, ...).
+
+    Args:
+        record: the stage's arrays; times in s, non-negative, finite and non-decreasing.
+        directory: existing directory that receives the bag, e.g. the run directory.
+        name: name of the bag directory and of its MCAP file, a single path component.
+        plant_decimation: keep every k-th plant-rate sample (1 keeps all), starting with the
+            first.
+
+    Returns:
+        The bag directory ``directory/name``.
+
+    Raises:
+        LogError: bad arguments or record (with the offending field), an existing target,
+            or a failure of the writer or the file system; no directory is left at the
+            target in that case.
+    """
+    if (
+        isinstance(plant_decimation, bool)
+        or not isinstance(plant_decimation, int | np.integer)
+        or plant_decimation < 1
+    ):
+        raise LogError(f"plant_decimation must be an integer >= 1, got {plant_decimation!r}")
+    directory = Path(directory)
+    target = _target(directory, name)
+    encoded = _encode(record, int(plant_decimation), typestore())
+
+    try:
+        staging = Path(tempfile.mkdtemp(prefix=f"{name}.", suffix=".partial", dir=directory))
+    except OSError as exc:
+        raise LogError(f"cannot write a bag into {directory}: {exc}") from exc
+    try:
+        bag = staging / name
+        _write_bag(bag, encoded, _custom_data(record, int(plant_decimation)))
+        if target.exists() or target.is_symlink():
+            raise LogError(f"{target} appeared while writing; not overwriting it")
+        bag.rename(target)
+    except (OSError, WriterError) as exc:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise LogError(f"writing the bag {target} failed: {exc}") from exc
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    with suppress(OSError):  # an empty staging directory left behind is harmless
+        staging.rmdir()
+    return target
+
+
+def _target(directory: Path, name: str) -> Path:
+    if not isinstance(name, str) or not name or name in {".", ".."} or Path(name).name != name:
+        raise LogError(f"bag name must be a single path component, got {name!r}")
+    if not directory.is_dir():
+        raise LogError(f"{directory} is not an existing directory")
+    target = directory / name
+    if target.exists() or target.is_symlink():
+        raise LogError(f"{target} exists already; not overwriting it")
+    return target
+
+
+def _custom_data(record: StageRecord, plant_decimation: int) -> dict[str, str]:
+    return {
+        KEY_FORMAT: LOG_FORMAT,
+        KEY_STAGE: record.stage,
+        KEY_STATUS: record.status,
+        KEY_MESSAGE: record.message,
+        KEY_DECIMATION: str(plant_decimation),
+        KEY_JOINT_NAMES: json.dumps(list(record.joint_names)),
+    }
+
+
+@dataclass(frozen=True)
+class _EncodedTopic:
+    topic: Topic
+    stamps_ns: np.ndarray
+    messages: EncodedMessages
+
+
+def _write_bag(bag: Path, encoded: Sequence[_EncodedTopic], custom_data: dict[str, str]) -> None:
+    """Write all messages through the rosbags Writer, merged into global time order."""
+    stamps = np.concatenate([e.stamps_ns for e in encoded])
+    topic_index = np.concatenate(
+        [np.full(len(e.stamps_ns), i, dtype=np.int64) for i, e in enumerate(encoded)]
+    )
+    bases = np.cumsum([0] + [len(e.messages.data) for e in encoded[:-1]])
+    starts = np.concatenate(
+        [e.messages.offsets[:-1] + b for e, b in zip(encoded, bases, strict=True)]
+    )
+    ends = np.concatenate([e.messages.offsets[1:] + b for e, b in zip(encoded, bases, strict=True)])
+    data = memoryview(b"".join(e.messages.data for e in encoded))
+    # Stable sort of sorted runs: equal stamps keep topic order, each topic its own order.
+    order = np.argsort(stamps, kind="stable")
+
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        for key, value in custom_data.items():
+            writer.set_custom_data(key, value)
+        connections = []
+        for e in encoded:
+            msgdef, rihs01 = _definition(e.topic.msgtype)
+            connections.append(
+                writer.add_connection(e.topic.name, e.topic.msgtype, msgdef=msgdef, rihs01=rihs01)
+            )
+        ordered = [connections[i] for i in topic_index[order].tolist()]
+        write = writer.write
+        with _gc_paused():
+            for connection, stamp, start, end in zip(
+                ordered,
+                stamps[order].tolist(),
+                starts[order].tolist(),
+                ends[order].tolist(),
+                strict=True,
+            ):
+                write(connection, stamp, data[start:end])
+
+
+@contextmanager
+def _gc_paused() -> Iterator[None]:
+    """Pause the cyclic garbage collector, restoring its previous state afterwards.
+
+    The writer allocates a few small acyclic objects per message (~200 k per 12 s stage);
+    they trigger collections that traverse the whole heap of the simulation process and find
+    nothing. Pausing saves a few percent here and removes the slow outliers.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
+@cache
+def _definition(msgtype: str) -> tuple[str, str]:
+    """ros2msg schema text and RIHS01 hash of `msgtype` in `typestore()`, computed once."""
+    store = typestore()
+    return store.generate_msgdef(msgtype, ros_version=2)[0], store.hash_rihs01(msgtype)
+
+
+def _encode(record: StageRecord, plant_decimation: int, store: Typestore) -> list[_EncodedTopic]:
+    """Check the record and encode every topic it has (`ALL_TOPICS`, in that order)."""
+    arrays = _checked_arrays(record)
+    every = slice(None, None, plant_decimation)
+    samples = {k: v[every] if k in PLANT_RATE else v for k, v in arrays.items()}
+    stamps = {rate: _stamps_ns(samples[name], name) for rate, name in TIME.items()}
+    joint_count = len(record.joint_names)
+    encoded = []
+    for topic in ALL_TOPICS:
+        if topic.group is not None and OPTIONAL_GROUPS[topic.group][0] not in arrays:
+            continue  # the group was not recorded
+        layout = topic.layout(store, record.stage, record.joint_names)
+        stamps_ns = stamps[PLANT if topic.plant_rate else CONTROLLER]
+        columns = split_stamps(stamps_ns, stamp_columns(layout))
+        for binding in topic.bindings(layout, joint_count):
+            array = samples[binding.signal.name]
+            for path, start, width in binding.columns:
+                if width is None:
+                    columns[path] = array
+                elif width == 0:
+                    columns[path] = array[..., start]
+                else:
+                    columns[path] = array[..., start : start + width]
+        for path, spec in layout.columns.items():  # empty sequences, e.g. a torque's position
+            if path not in columns:
+                if np.prod(spec.shape) != 0:
+                    raise LogError(f"{topic.name}: no signal for the field {path}")
+                columns[path] = np.zeros((len(stamps_ns), *spec.shape))
+        encoded.append(_EncodedTopic(topic, stamps_ns, layout.encode(columns)))
+    return encoded
+
+
+def _shaped(record: StageRecord, signal: Signal, joint_count: int) -> np.ndarray:
+    """The signal's array, checked to have its per-sample shape."""
+    array = np.asarray(getattr(record, signal.name))
+    expected = signal.sample_shape(joint_count)
+    if array.ndim != 1 + len(expected) or array.shape[1:] != expected:
+        wanted = "".join(f", {n}" for n in expected)
+        raise LogError(f"StageRecord.{signal.name} has shape {array.shape}, expected (n{wanted})")
+    return array
+
+
+def _typed(signal: Signal, array: np.ndarray) -> np.ndarray:
+    """`array`, checked to be bool for the flag signals and numeric for the others."""
+    flag = signal.dtype == np.bool_
+    if flag and array.dtype != np.bool_:
+        raise LogError(f"StageRecord.{signal.name} must be bool, got {array.dtype}")
+    if not flag and array.dtype.kind not in "iuf":
+        raise LogError(f"StageRecord.{signal.name} must be numeric, got {array.dtype}")
+    return array
+
+
+def _check_codes(signals: Sequence[Signal], arrays: dict[str, np.ndarray]) -> None:
+    """Integer codes (phase, packet status) within their dtype's range."""
+    for signal in signals:
+        if signal.dtype.kind not in "iu" or signal.name not in arrays:
+            continue
+        array, info = arrays[signal.name], np.iinfo(signal.dtype)
+        if array.size and (
+            array.dtype.kind == "f" or array.min() < info.min or array.max() > info.max
+        ):
+            raise LogError(
+                f"StageRecord.{signal.name} must hold integers in [{info.min}, {info.max}] "
+                f"({signal.codes})"
+            )
+
+
+def _checked_arrays(record: StageRecord) -> dict[str, np.ndarray]:
+    """The logged arrays of `record`, with shapes and dtypes checked (the optional groups only
+    when recorded: they have no rows otherwise)."""
+    joint_count = len(record.joint_names)
+    if not all(isinstance(n, str) for n in record.joint_names):
+        raise LogError(f"StageRecord.joint_names must be strings, got {record.joint_names!r}")
+    for text in ("stage", "status", "message"):
+        if not isinstance(getattr(record, text), str):
+            raise LogError(f"StageRecord.{text} must be a string")
+    arrays: dict[str, np.ndarray] = {}
+    rows: dict[str, tuple[str, int]] = {}
+    required = [s for s in SIGNALS if s.logged and s.group is None]
+    for signal in required:
+        array = _shaped(record, signal, joint_count)
+        first, count = rows.setdefault(signal.rate, (signal.name, len(array)))
+        if len(array) != count:
+            raise LogError(
+                f"StageRecord.{signal.name} has {len(array)} rows but {first} has {count} "
+                f"({signal.rate} rate)"
+            )
+        arrays[signal.name] = _typed(signal, array)
+    _check_codes(required, arrays)
+    optional = [s for s in SIGNALS if s.logged and s.group is not None]
+    for group, names in OPTIONAL_GROUPS.items():
+        if all(len(np.asarray(getattr(record, name))) == 0 for name in names):
+            continue  # not recorded
+        for signal in (s for s in optional if s.group == group):
+            array = _shaped(record, signal, joint_count)
+            first, count = rows[signal.rate]
+            if len(array) != count:
+                raise LogError(
+                    f"StageRecord.{signal.name} ({group}) has {len(array)} rows but {first} has "
+                    f"{count} ({signal.rate} rate)"
+                )
+            arrays[signal.name] = _typed(signal, array)
+    _check_codes(optional, arrays)
+    return arrays
+
+
+def _stamps_ns(times: np.ndarray, field: str) -> np.ndarray:
+    """Simulation times [s] as int64 ns, checked to be finite, in range and non-decreasing."""
+    if times.size:
+        if not np.all(np.isfinite(times)):
+            raise LogError(f"StageRecord.{field} holds non-finite times")
+        if times.min() < 0.0 or times.max() > _MAX_TIME:
+            raise LogError(f"StageRecord.{field} must lie in [0, {_MAX_TIME:.0f}] s")
+        if np.any(np.diff(times) < 0.0):
+            raise LogError(f"StageRecord.{field} must be non-decreasing")
+    return np.rint(np.asarray(times, dtype=np.float64) * 1e9).astype(np.int64)
