@@ -175,11 +175,9 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
         config.controller.stage, setup.joint_names, n_cycles, n_steps, groups
     )
     packets, tracker = setup.packets, setup.tracker
-    record_interface = "interface" in groups
     record_object = "object" in groups
-    record_tracking = "tracking" in groups
-    record_impedance = "impedance" in groups
-    record_feedforward = "feedforward" in groups
+    # The controller-rate signals from the cycle's values, by their sources in fcctl.signals.
+    record_cycle = rec.cycle_recorder({"pose": pose7}).put
     object_origin = plant.object_pose7[:3].copy()
     object_positions = rec.object_pose[:, :3]
     cycle_seconds = np.zeros(n_cycles)
@@ -226,47 +224,24 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
                 inner.tick(t, q_measured)
             except ValueError as exc:  # the robot's IK: a commanded pose out of reach
                 raise SimulationError(str(exc), time=t, quantity="joint target") from None
-            if record_interface:
-                rec.packet_status[i_cycle] = packets.status[i_cycle]
-                rec.segment_age[i_cycle] = inner.segment_age
-                rec.starved[i_cycle] = inner.starved
-            if record_tracking and measurement is not None:
-                estimate = controller.tracking
-                assert estimate is not None
-                rec.object_measured[i_cycle] = measurement.displacement
-                rec.object_measurement_age[i_cycle] = t - measurement.time
-                rec.object_estimate[i_cycle] = estimate.displacement(t)
-                rec.object_velocity_estimate[i_cycle] = estimate.velocity
-            if record_impedance:
-                if out.explicit_modification is not None:
-                    rec.explicit_modification[i_cycle] = out.explicit_modification
-                    rec.impedance_modification[i_cycle] = out.modification
-                if out.nominal_wrench_tcp is not None:
-                    rec.nominal_wrench_tcp[i_cycle] = out.nominal_wrench_tcp
-            if record_feedforward:
-                active = inner.active
-                if active is not None:
-                    rec.feedforward_wrench[i_cycle] = active.wrench_world
-                rec.feedforward_torque[i_cycle] = inner.tau_contact
-            rec.controller_time[i_cycle] = t
-            rec.reference_pose[i_cycle] = pose7(out.reference_pose)
-            rec.desired_pose[i_cycle] = pose7(out.desired_pose)
-            rec.actual_pose[i_cycle] = pose7(out.actual_pose)
+            detection, tracking = out.detection, controller.tracking
+            record_cycle(
+                i_cycle,
+                {
+                    "cycle": out,
+                    "saturated": saturated,
+                    "contact_detected": detection is not None and detection.delta > 0.5,
+                    "robot": inner,
+                    "packet_status": packets.status[i_cycle],
+                    "measurement": measurement,
+                    "measurement_age": None if measurement is None else t - measurement.time,
+                    "tracking": tracking,
+                    "estimated_displacement": None
+                    if tracking is None or measurement is None
+                    else tracking.displacement(t),
+                },
+            )
             readings[i_cycle] = reading  # to measured_deflection in bulk after the loop
-            rec.saturated[i_cycle] = saturated
-            rec.measured_wrench_tcp[i_cycle] = out.measured_wrench_tcp
-            rec.desired_wrench_tcp[i_cycle] = out.desired_wrench_tcp
-            rec.measured_rotation_tcp[i_cycle] = out.measured_rotation_tcp
-            rec.phase[i_cycle] = out.phase
-            detection = out.detection
-            if detection is not None:
-                rec.delta[i_cycle] = detection.delta
-                rec.phi0[i_cycle] = detection.phi0
-                rec.contact_detected[i_cycle] = detection.delta > 0.5
-                rec.condition_torque[i_cycle] = detection.condition_torque
-                rec.condition_orientation[i_cycle] = detection.condition_orientation
-                rec.object_rotation[i_cycle] = detection.object_rotation
-                rec.object_rotation_std[i_cycle] = detection.object_rotation_std
             # base → flange from the measured joints, through the controller's forward
             # kinematics of the nominal tcp a (fixed to the flange): ᵇT_f = ᵇT_w ʷT_a ᵃT_f.
             rec.tf[i_cycle, 1] = pose7(T_b_w * out.actual_pose * T_a_f)
