@@ -1,10 +1,12 @@
-"""Benchmark of the stage log writer against the naive rosbags path, same process, same data.
+"""Benchmark of the stage log writer and reader against the naive rosbags paths, same data.
 
 Record the size of a 12 s run: n_c = 1200 controller cycles at 10 ms, n_p = 12000 plant steps
 at 1 ms, 6 joints: 6 controller-rate topics × 1200 + 3 plant-rate topics × 12000 = 43 200
 messages. Prints the median of 5 runs (after one untimed warm-up) of `write_stage` and of the
 naive path (rosbags message objects, `typestore.serialize_cdr` per message, `writer.write`),
-their ratio, and how much of `write_stage` is the rosbags Writer itself.
+their ratio, how much of `write_stage` is the rosbags Writer itself; then the same for
+reading: `read_stage` (bulk decoding) against deserializing every message with rosbags, and
+how much of `read_stage` is rosbags' Reader handing out the raw messages.
 
 Run: ``python benchmarks/bench_logs.py``.
 """
@@ -19,9 +21,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.highlevel import AnyReader
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 
-from fcctl.logs import CONTROLLER_STATE, TOPICS, typestore, write_stage
+from fcctl.logs import CONTROLLER_STATE, TOPICS, read_stage, typestore, write_stage
 from fcctl.logs.writer import _encode, _write_bag
 from fcctl.signals import TF_CHAIN, StageRecord
 
@@ -120,16 +123,20 @@ def write_naive(record: StageRecord, bag: Path) -> None:
         "/fcctl/controller/state": (
             c_ns,
             lambda i, s: ControllerState(
-                header(s, "tcp"),
-                r.stage,
-                int(r.phase[i]),
-                bool(r.contact_detected[i]),
-                float(r.delta[i]),
-                r.phi0[i],
-                r.measured_rotation_tcp[i],
-                wrench(r.measured_wrench_tcp[i]),
-                wrench(r.desired_wrench_tcp[i]),
-                r.saturated[i],
+                header=header(s, "tcp"),
+                stage=r.stage,
+                phase=int(r.phase[i]),
+                contact_detected=bool(r.contact_detected[i]),
+                delta=float(r.delta[i]),
+                phi0=r.phi0[i],
+                measured_rotation_tcp=r.measured_rotation_tcp[i],
+                condition_torque=float(r.condition_torque[i]),
+                condition_orientation=float(r.condition_orientation[i]),
+                object_rotation=r.object_rotation[i],
+                object_rotation_std=float(r.object_rotation_std[i]),
+                measured_wrench_tcp=wrench(r.measured_wrench_tcp[i]),
+                desired_wrench_tcp=wrench(r.desired_wrench_tcp[i]),
+                saturated=r.saturated[i],
             ),
         ),
         "/joint_states": (
@@ -160,15 +167,32 @@ def write_naive(record: StageRecord, bag: Path) -> None:
                 writer.write(connection, stamp, store.serialize_cdr(build(i, stamp), topic.msgtype))
 
 
-def median_seconds(action: Callable[[Path], object], root: Path) -> float:
-    """Median wall time [s] of REPEATS calls of `action` on fresh targets, after a warm-up."""
+def read_naive(bag: Path) -> int:
+    """The straightforward read: every message deserialized into a rosbags object."""
+    count = 0
+    with AnyReader([bag], default_typestore=typestore()) as reader:
+        for connection, _, raw in reader.messages():
+            reader.deserialize(raw, connection.msgtype)
+            count += 1
+    return count
+
+
+def read_raw(bag: Path) -> int:
+    """Only the raw messages, as rosbags' Reader hands them out (read_stage's floor)."""
+    with Reader(bag) as reader:
+        return sum(1 for _ in reader.messages())
+
+
+def median_seconds(action: Callable[[Path], object], root: Path, *, fresh: bool = True) -> float:
+    """Median wall time [s] of REPEATS calls of `action`, after a warm-up; on fresh targets
+    (new directories under `root`) unless `fresh` is False (the same `root` each time)."""
     times = []
-    warm_up = root / "warm-up"
-    warm_up.mkdir()
+    warm_up = root / "warm-up" if fresh else root
+    warm_up.mkdir(exist_ok=not fresh)
     action(warm_up)  # first call: msgdef generation and caches, not timed
     for k in range(REPEATS):
-        target = root / f"run{k}"
-        target.mkdir()
+        target = root / f"run{k}" if fresh else root
+        target.mkdir(exist_ok=not fresh)
         start = time.perf_counter()
         action(target)
         times.append(time.perf_counter() - start)
@@ -189,6 +213,10 @@ def main() -> None:
         # Where write_stage's time goes: the same, minus checking and encoding.
         encoded = _encode(record, 1, typestore())
         writer = median_seconds(lambda d: _write_bag(d / "stage", encoded, {}), root / "writer")
+        bag = root / "fast" / "run0" / "stage"
+        read = median_seconds(lambda _: read_stage(bag), bag, fresh=False)
+        naive_read = median_seconds(lambda _: read_naive(bag), bag, fresh=False)
+        raw = median_seconds(lambda _: read_raw(bag), bag, fresh=False)
     print(f"messages per stage: {messages}")
     print(f"write_stage: median {fast:.4f} s of {REPEATS}, {messages / fast:,.0f} messages/s")
     print(f"naive path:  median {naive:.4f} s of {REPEATS}, {messages / naive:,.0f} messages/s")
@@ -197,6 +225,13 @@ def main() -> None:
         f"of write_stage: writing the pre-encoded messages through rosbags' Writer "
         f"{writer:.4f} s ({messages / writer:,.0f} messages/s)"
     )
+    print(f"read_stage:  median {read:.4f} s of {REPEATS}, {messages / read:,.0f} messages/s")
+    print(
+        f"naive read:  median {naive_read:.4f} s of {REPEATS}, "
+        f"{messages / naive_read:,.0f} messages/s (rosbags deserialize per message)"
+    )
+    print(f"ratio naive read / read_stage: {naive_read / read:.1f}")
+    print(f"of read_stage: rosbags' Reader handing out the raw messages {raw:.4f} s")
 
 
 if __name__ == "__main__":
