@@ -14,6 +14,8 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from fcctl.logs import TOPICS, CdrLayout, LogError, typestore
 from fcctl.logs.cdr import PRIMITIVE_DTYPES
+from fcctl.logs.reader import _walk
+from fcctl.logs.topics import ALL_TOPICS
 
 N = 5  # messages per encoded batch
 
@@ -181,6 +183,49 @@ def test_encoder_matches_serialize_cdr_for_every_topic_type(msgtype: str) -> Non
     rng = np.random.default_rng(zlib.crc32(msgtype.encode()))
     for _ in range(20):
         assert_identical(typestore(), msgtype, rng)
+
+
+def assert_decodes(store: Any, msgtype: str, rng: np.random.Generator) -> None:
+    """decode gives back the encoded columns bit for bit, and what deserialize reads."""
+    layout, columns, _ = random_batch(store, msgtype, rng)
+    encoded = layout.encode(columns, n=N)
+    decoded = layout.decode(encoded.data, N)
+    assert decoded.keys() == layout.columns.keys()
+    messages = [store.deserialize_cdr(encoded.message(row), msgtype) for row in range(N)]
+    for path, spec in layout.columns.items():
+        dtype = PRIMITIVE_DTYPES[spec.basetype]
+        want = np.asarray(columns[path]).astype(dtype)
+        assert decoded[path].shape == (N, *spec.shape) and decoded[path].dtype == dtype, path
+        assert decoded[path].tobytes() == want.tobytes(), f"{msgtype} {path}"
+        read = np.array([_walk(m, path.split(".")) for m in messages], dtype=dtype)
+        assert read.reshape(N, *spec.shape).tobytes() == want.tobytes(), f"{msgtype} {path}"
+
+
+@pytest.mark.parametrize("msgtype", sorted({t.msgtype for t in ALL_TOPICS}))
+def test_decoder_inverts_the_encoder_for_every_topic_type(msgtype: str) -> None:
+    rng = np.random.default_rng(zlib.crc32(msgtype.encode()) + 1)
+    for _ in range(20):
+        assert_decodes(typestore(), msgtype, rng)
+
+
+def test_decoder_inverts_the_encoder_for_every_type_in_the_store() -> None:
+    store = typestore()
+    for msgtype in sorted(store.fielddefs):
+        assert_decodes(store, msgtype, np.random.default_rng(zlib.crc32(msgtype.encode()) + 1))
+
+
+def test_decoder_refuses_messages_of_another_layout() -> None:
+    store = typestore()
+    layout = CdrLayout(store, "geometry_msgs/msg/PoseStamped", constants={"header.frame_id": "w"})
+    other = CdrLayout(store, "geometry_msgs/msg/PoseStamped", constants={"header.frame_id": "m"})
+    columns = {p: np.zeros((2, *spec.shape), dtype=int) for p, spec in layout.columns.items()}
+    data = other.encode(columns).data
+    assert len(data) == 2 * layout.size  # same size, another frame id
+    with pytest.raises(LogError, match="messages differ from the layout's constants"):
+        layout.decode(data, 2)
+    with pytest.raises(LogError, match=r"bytes are not 3 messages of \d+ bytes"):
+        layout.decode(data, 3)
+    assert all(len(c) == 0 for c in layout.decode(b"", 0).values())
 
 
 def test_encoder_matches_serialize_cdr_for_every_type_in_the_store() -> None:

@@ -1,0 +1,115 @@
+"""read_stage's bulk decoding against rosbags' deserialize, on written and simulated stages."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from fcctl.logs import CdrLayout, LogError, read_stage, write_stage
+from fcctl.logs import reader as reader_module
+from fcctl.logs import writer as writer_module
+from fcctl.logs.topics import ALL_TOPICS, Topic
+from fcctl.signals import OPTIONAL_GROUPS, SIGNALS, StageRecord
+
+from .conftest import random_record
+from .test_bag import assert_same_record
+
+
+def _without_bulk_decoding(monkeypatch: pytest.MonkeyPatch) -> list[str]:
+    """Make every topic fall back to rosbags' deserialize; returns the fallen-back paths."""
+    walked: list[str] = []
+    walk = reader_module._walk
+
+    def refuse(self: CdrLayout, data: bytes, n: int) -> dict[str, np.ndarray]:
+        raise LogError("bulk decoding off")
+
+    def counting(message: Any, names: Any) -> Any:
+        walked.append(".".join(names))
+        return walk(message, names)
+
+    monkeypatch.setattr(CdrLayout, "decode", refuse)
+    monkeypatch.setattr(reader_module, "_walk", counting)
+    return walked
+
+
+def assert_identical(bulk: StageRecord, reference: StageRecord) -> None:
+    assert (bulk.stage, bulk.status, bulk.message, bulk.joint_names) == (
+        reference.stage,
+        reference.status,
+        reference.message,
+        reference.joint_names,
+    )
+    for signal in SIGNALS:
+        got, want = getattr(bulk, signal.name), getattr(reference, signal.name)
+        assert got.shape == want.shape and got.dtype == want.dtype, signal.name
+        assert got.tobytes() == want.tobytes(), signal.name  # NaN, -0.0: bit for bit
+
+
+def _read_both(bag: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[StageRecord, StageRecord]:
+    bulk = read_stage(bag)
+    with monkeypatch.context() as patch:
+        walked = _without_bulk_decoding(patch)
+        reference = read_stage(bag)
+    assert walked  # the reference really went through deserialize
+    return bulk, reference
+
+
+def test_bulk_decoding_equals_rosbags_deserialize_on_a_written_log(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    record = random_record(seed=5, groups=frozenset(OPTIONAL_GROUPS))
+    record.delta[-1] = np.nan
+    record.phi0[0] = -0.0
+    bag = write_stage(record, tmp_path, "s", plant_decimation=3)
+    bulk, reference = _read_both(bag, monkeypatch)
+    assert_identical(bulk, reference)
+    assert_same_record(bulk, record, plant_decimation=3)
+
+
+def test_bulk_decoding_equals_rosbags_deserialize_on_a_simulated_stage(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from fcctl.config import load_experiment
+    from fcctl.experiment.run_dir import simulate
+
+    loaded = load_experiment(None, ["task.duration=1.0", "controller.force_feedforward=true"])
+    simulate(loaded, tmp_path / "run", ["4.4"])
+    bulk, reference = _read_both(tmp_path / "run" / "4.4", monkeypatch)
+    assert_identical(bulk, reference)
+    assert bulk.has("feedforward") and len(bulk.controller_time) == 100
+
+
+def test_a_topic_of_another_layout_is_read_through_deserialize(
+    record: StageRecord, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A bag whose /fcctl/desired_pose has another frame id: that topic falls back, the
+    others are still decoded in bulk, and the values are the same."""
+    other = tuple(
+        Topic(t.name, t.msgtype, {"header.frame_id": "map"})
+        if t.name == "/fcctl/desired_pose"
+        else t
+        for t in ALL_TOPICS
+    )
+    monkeypatch.setattr(writer_module, "ALL_TOPICS", other)
+    bag = write_stage(record, tmp_path, "s")
+    monkeypatch.undo()
+    walked: list[str] = []
+    walk: Callable[..., Any] = reader_module._walk
+
+    def counting(message: Any, names: Any) -> Any:
+        walked.append(".".join(names))
+        return walk(message, names)
+
+    monkeypatch.setattr(reader_module, "_walk", counting)
+    assert_same_record(read_stage(bag), record)
+    assert set(walked) == {
+        "header.stamp.sec",
+        "header.stamp.nanosec",
+        *(f"pose.position.{a}" for a in "xyz"),
+        *(f"pose.orientation.{a}" for a in "xyzw"),
+    }
+    assert len(walked) == 9 * len(record.controller_time)  # one topic, message by message
