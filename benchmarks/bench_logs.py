@@ -22,11 +22,12 @@ from typing import Any
 
 import numpy as np
 from rosbags.highlevel import AnyReader
+from rosbags.interfaces import Nodetype
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 
 from fcctl.logs import CONTROLLER_STATE, TOPICS, read_stage, typestore, write_stage
 from fcctl.logs.writer import _encode, _write_bag
-from fcctl.signals import TF_CHAIN, StageRecord
+from fcctl.signals import SIGNALS, TF_CHAIN, StageRecord
 
 REPEATS = 5
 N_CONTROLLER, N_PLANT = 1200, 12000
@@ -91,6 +92,22 @@ def write_naive(record: StageRecord, bag: Path) -> None:
         return Wrench(Vector3(*w[:3]), Vector3(*w[3:]))
 
     r = record
+    # The ControllerState fields from the signal table, so that a new field needs no edit here.
+    nested = dict(store.fielddefs[CONTROLLER_STATE][1])
+    state_signals = [s for s in SIGNALS if s.topic == "/fcctl/controller/state"]
+
+    def state_fields(i: int) -> dict[str, Any]:
+        values = {}
+        for signal in state_signals:
+            assert signal.field is not None
+            value = getattr(r, signal.name)[i]
+            if nested[signal.field] == (Nodetype.NAME, "geometry_msgs/msg/Wrench"):
+                value = wrench(value)
+            elif value.ndim == 0:
+                value = value.item()
+            values[signal.field] = value
+        return values
+
     c_ns = np.rint(r.controller_time * 1e9).astype(np.int64).tolist()
     p_ns = np.rint(r.plant_time * 1e9).astype(np.int64).tolist()
     builders: dict[str, tuple[list[int], Callable[[int, int], Any]]] = {
@@ -122,22 +139,7 @@ def write_naive(record: StageRecord, bag: Path) -> None:
         ),
         "/fcctl/controller/state": (
             c_ns,
-            lambda i, s: ControllerState(
-                header=header(s, "tcp"),
-                stage=r.stage,
-                phase=int(r.phase[i]),
-                contact_detected=bool(r.contact_detected[i]),
-                delta=float(r.delta[i]),
-                phi0=r.phi0[i],
-                measured_rotation_tcp=r.measured_rotation_tcp[i],
-                condition_torque=float(r.condition_torque[i]),
-                condition_orientation=float(r.condition_orientation[i]),
-                object_rotation=r.object_rotation[i],
-                object_rotation_std=float(r.object_rotation_std[i]),
-                measured_wrench_tcp=wrench(r.measured_wrench_tcp[i]),
-                desired_wrench_tcp=wrench(r.desired_wrench_tcp[i]),
-                saturated=r.saturated[i],
-            ),
+            lambda i, s: ControllerState(header=header(s, "tcp"), stage=r.stage, **state_fields(i)),
         ),
         "/joint_states": (
             p_ns,
