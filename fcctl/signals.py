@@ -27,10 +27,6 @@ import numpy as np
 #: Values of `StageRecord.status`.
 COMPLETE, FAILED, INTERRUPTED = "complete", "failed", "interrupted"
 
-#: Controller phases logged in the `phase` signal: tare in free space, programmed free-space
-#: motion, approach with contact detection armed, force control in contact.
-PHASE_TARE, PHASE_FREE, PHASE_APPROACH, PHASE_CONTACT = 0, 1, 2, 3
-
 #: Order of the transforms in the `tf` signal (parent, child).
 TF_CHAIN = (("world", "base"), ("base", "flange"), ("flange", "sensor"), ("sensor", "tcp"))
 
@@ -126,7 +122,7 @@ SIGNALS: tuple[Signal, ...] = (
            source="cycle.desired_wrench_tcp", unit="N, N m", frame="tcp",
            doc="ftd, mtd after the ramp"),
     Signal("phase", CONTROLLER, (), _U1, _STATE, "phase", source="cycle.phase",
-           doc="controller phase", codes="PHASE_* constants"),
+           doc="controller phase (fcctl.ports)", codes="PHASE_* constants"),
     Signal("contact_detected", CONTROLLER, (), _BOOL, _STATE, "contact_detected",
            source="contact_detected", doc="point-surface contact detected (§4.1)"),
     Signal("delta", CONTROLLER, (), _F8, _STATE, "delta", source="cycle.detection.delta",

@@ -25,16 +25,8 @@ from fcctl.logs import (
     typestore,
     write_stage,
 )
-from fcctl.signals import (
-    PHASE_APPROACH,
-    PHASE_CONTACT,
-    PHASE_FREE,
-    PHASE_TARE,
-    PLANT_RATE,
-    SIGNALS,
-    TF_CHAIN,
-    StageRecord,
-)
+from fcctl.ports import PHASE_APPROACH, PHASE_CONTACT, PHASE_FREE, PHASE_TARE
+from fcctl.signals import PLANT_RATE, SIGNALS, TF_CHAIN, StageRecord
 
 from .conftest import random_record
 
