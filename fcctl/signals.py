@@ -263,7 +263,8 @@ class StageRecord:
             values[signal.name] = array
 
     def __getattr__(self, name: str) -> np.ndarray:
-        # Only reached for names that are not set: every signal is set in __init__.
+        # Tells type checkers that every signal is an ndarray attribute; at run time only
+        # reached for names that are not set, as __init__ sets every signal.
         raise AttributeError(f"StageRecord has no signal {name!r}")
 
     def __setattr__(self, name: str, value: Any) -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import pickle
 import subprocess
 import sys
 from types import SimpleNamespace
@@ -162,3 +164,13 @@ def test_the_signal_module_imports_nothing_of_fcctl() -> None:
         [sys.executable, "-c", script], check=True, capture_output=True, text=True
     ).stdout
     assert output.strip() == "['fcctl', 'fcctl.signals']"
+
+
+def test_a_record_pickles_and_copies_with_its_arrays() -> None:
+    """Sweep workers send records between processes."""
+    record = StageRecord.allocate("4.4", NAMES, 3, 4, {"object"})
+    record.object_pose[:] = 1.0
+    for copied in (pickle.loads(pickle.dumps(record)), copy.deepcopy(record)):
+        assert copied.has("object") and not copied.has("tracking")
+        np.testing.assert_array_equal(copied.object_pose, record.object_pose)
+        assert copied.joint_names == NAMES
