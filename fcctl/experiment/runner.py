@@ -1,4 +1,4 @@
-"""The closed loop: plant, sensor readout, controller and robot inner loop, stepped in time.
+"""The closed loop: the controller against the simulated world, through the ports, in time.
 
 One stage is one simulation of the configured experiment with one compensation stage. The
 loop records into preallocated `StageRecord` buffers; logs and plots are written afterwards
@@ -14,20 +14,15 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 
-from fcctl.config.models import ExperimentConfig, interface_cycles
+from fcctl.config.models import ExperimentConfig
 from fcctl.control.controller import ForceController
 from fcctl.control.direct import DirectGains
 from fcctl.control.reference import Reference
-from fcctl.errors import ConfigError, RunInterrupted, SimulationError
+from fcctl.errors import RunInterrupted, SimulationError
 from fcctl.experiment.record import COMPLETE, FAILED, INTERRUPTED, StageRecord
-from fcctl.model.arm import ArmKinematics, MountGeometry, load_arm
-from fcctl.plant.measurement import ObjectTracker, SensorReadout
-from fcctl.plant.multibody import Plant, sensor_stiffness
-from fcctl.ports import RobotState, SensorReading
-from fcctl.robot.inner_loop import InnerLoop, JointServo, payload_model
-from fcctl.robot.interface import PacketSchedule
+from fcctl.experiment.world import SimulatedWorld
+from fcctl.model.arm import ArmKinematics
 from fcctl.spatial import pose7, poses_from_deflections, rotate_inverse, se3_from_config
 
 StopCheck = Callable[[], str | None]
@@ -79,74 +74,8 @@ def record_groups(config: ExperimentConfig) -> frozenset[str]:
     return frozenset(groups)
 
 
-class Setup:
-    """Everything one stage needs, built from a resolved config."""
-
-    def __init__(self, config: ExperimentConfig) -> None:
-        self.config = config
-        self.mount = MountGeometry.from_config(config)
-        arm, flange_id = load_arm(
-            config.robot.urdf, config.robot.flange_frame, se3_from_config(config.robot.base_pose)
-        )
-        if config.robot.armature is not None:
-            if len(config.robot.armature) != arm.nv:
-                raise ConfigError.single(
-                    config.robot.urdf,
-                    f"{len(config.robot.armature)} values for {arm.nv} joints",
-                    path="robot.armature",
-                )
-            arm.armature = np.array(config.robot.armature, dtype=float)
-        self.arm = arm
-        self.flange_id = flange_id
-        self.joint_names = tuple(arm.names[i] for i in range(1, arm.njoints))
-        self.reference = Reference(config)
-        self.K = sensor_stiffness(config)
-        robot_kin = ArmKinematics(arm, flange_id, self.mount.T_f_a)
-        seed = (
-            np.array(config.robot.ik_seed) if config.robot.ik_seed is not None else pin.neutral(arm)
-        )
-        if len(seed) != arm.nq:
-            raise ConfigError.single(
-                config.robot.urdf,
-                f"robot.ik_seed has {len(seed)} values, the arm has {arm.nq} joints",
-                path="robot.ik_seed",
-            )
-        try:
-            self.q0 = robot_kin.inverse(self.reference.pose(0.0), seed)
-        except ValueError as exc:
-            raise ConfigError.single(
-                config.robot.urdf, f"start pose unreachable: {exc}", path="task.goal_pose"
-            ) from None
-        T_w_goal = se3_from_config(config.task.goal_pose)
-        self.T_w_o = T_w_goal * se3_from_config(config.contact.object.offset)
-        self.plant = Plant(config, arm, flange_id, self.mount, self.T_w_o)
-        self.plant.set_arm(self.q0)
-        self.servo = JointServo(
-            config, payload_model(arm, flange_id, self.mount), self.q0, config.plant.step
-        )
-        self.inner = InnerLoop(config, robot_kin, self.servo, self.q0)
-        self.controller = ForceController(
-            config,
-            ArmKinematics(arm, flange_id, self.mount.T_f_a),
-            self.reference,
-            self.mount,
-            self.K,
-        )
-        cycles = interface_cycles(config)
-        # One generator for the run, drawn in a fixed order: sensor noise, packets, tracking.
-        rng = np.random.default_rng(config.seed)
-        self.readout = SensorReadout(config.sensor, rng, cycles)
-        packets = config.interface.packets
-        self.packets = (
-            PacketSchedule.draw(packets, cycles, rng)
-            if packets.active
-            else PacketSchedule.none(cycles)
-        )
-        self.tracker = (
-            ObjectTracker(config.tracking, config.plant.step, config.task.duration, rng)
-            if config.tracking.enabled
-            else None
-        )
+#: The simulated world of one stage (tests and benchmarks build it on its own).
+Setup = SimulatedWorld
 
 
 def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None) -> StageOutcome:
@@ -162,27 +91,28 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
     Raises:
         ConfigError: the set-up cannot be built (URDF, unreachable pose, ...).
     """
-    setup = Setup(config)
-    plant, inner, controller, readout = setup.plant, setup.inner, setup.controller, setup.readout
-    ids = plant.ids
-    n = ids.n_arm
-    step = config.plant.step
-    ratio = round(config.interface.period / step)
-    n_steps = round(config.task.duration / step)
+    world = SimulatedWorld(config)
+    reference = Reference(config)
+    controller = ForceController(
+        config,
+        ArmKinematics(world.arm, world.flange_id, world.mount.T_f_a),  # its own pin.Data
+        reference,
+        world.mount,
+        world.sensor_stiffness,
+    )
+    n_steps, ratio = world.n_steps, world.clock.steps_per_cycle
     n_cycles = (n_steps + ratio - 1) // ratio
-    latency_steps = round(config.sensor.latency / step)
     groups = record_groups(config)
     rec = StageRecord.allocate(
-        config.controller.stage, setup.joint_names, n_cycles, n_steps, groups
+        config.controller.stage, world.joint_names, n_cycles, n_steps, groups
     )
-    packets, tracker = setup.packets, setup.tracker
-    record_object = "object" in groups
+    world.bind(rec, "object" in groups)
+    robot, sensor, objects, inner = world.robot, world.sensor, world.object_sensor, world.inner
+    assert sensor is not None
     # The controller-rate signals from the cycle's values, by their sources in fcctl.signals.
     record_cycle = rec.cycle_recorder({"pose": pose7}).put
-    object_origin = plant.object_pose7[:3].copy()
-    object_positions = rec.object_pose[:, :3]
     cycle_seconds = np.zeros(n_cycles)
-    T_f_s, T_s_a = setup.mount.T_f_s, setup.mount.T_s_a
+    T_f_s, T_s_a = world.mount.T_f_s, world.mount.T_s_a
     T_w_b = se3_from_config(config.robot.base_pose)
     T_b_w, T_a_f = T_w_b.inverse(), (T_f_s * T_s_a).inverse()
     rec.tf[:, 0] = pose7(T_w_b)  # the fixed links of the chain
@@ -190,52 +120,34 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
     rec.tf[:, 3] = pose7(T_s_a)
     readings = np.zeros((n_cycles, 6))
 
-    plant.bind(setup.servo, rec, record_object)
-    rec.plant_time[:] = np.arange(n_steps) * step  # each step's beginning
-
     error: SimulationError | RunInterrupted | None = None
     i_cycle = 0
     i = 0
     start = wallclock.perf_counter()
     try:
         for i_cycle in range(n_cycles):
-            i = i_cycle * ratio
-            t = i * step
-            if record_object:  # ground truth at the beginning of the step, for the tracker
-                rec.object_pose[i] = plant.object_pose7
-            plant.check()
+            world.begin_cycle(i_cycle)
+            i, t = world.clock.step, world.clock.time
             if should_stop is not None:
                 signal_name = should_stop()
                 if signal_name is not None:
                     raise RunInterrupted(signal_name, t)
-            k = max(i - latency_steps, 0)
-            true_deflection = rec.deflection[k] if k < i else plant.deflection
-            reading, saturated = readout.read(true_deflection, t)
-            q_measured = plant.q[:n].copy()
-            measurement = (
-                tracker.read(t, object_positions[: i + 1], object_origin)
-                if tracker is not None
-                else None
-            )
+            reading = sensor.read()
+            state = robot.receive()
+            measurement = objects.read() if objects is not None else None
             c0 = wallclock.perf_counter()
-            out = controller.cycle(
-                RobotState(t, q_measured), SensorReading(t, reading, saturated), measurement
-            )
+            out = controller.cycle(state, reading, measurement)
             cycle_seconds[i_cycle] = wallclock.perf_counter() - c0
-            inner.send(out.segment, packets.delay_cycles(i_cycle))
-            try:
-                inner.tick(t, q_measured)
-            except ValueError as exc:  # the robot's IK: a commanded pose out of reach
-                raise SimulationError(str(exc), time=t, quantity="joint target") from None
+            robot.send(out.segment)
             detection, tracking = out.detection, controller.tracking
             record_cycle(
                 i_cycle,
                 {
                     "cycle": out,
-                    "saturated": saturated,
+                    "saturated": reading.saturated,
                     "contact_detected": detection is not None and detection.delta > 0.5,
                     "robot": inner,
-                    "packet_status": packets.status[i_cycle],
+                    "packet_status": robot.packet_status,
                     "measurement": measurement,
                     "measurement_age": None if measurement is None else t - measurement.time,
                     "tracking": tracking,
@@ -244,12 +156,11 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
                     else tracking.displacement(t),
                 },
             )
-            readings[i_cycle] = reading  # to measured_deflection in bulk after the loop
+            readings[i_cycle] = reading.deflection  # to measured_deflection in bulk after
             # base → flange from the measured joints, through the controller's forward
             # kinematics of the nominal tcp a (fixed to the flange): ᵇT_f = ᵇT_w ʷT_a ᵃT_f.
             rec.tf[i_cycle, 1] = pose7(T_b_w * out.actual_pose * T_a_f)
-            # The robot's servo steps of this period, ground truth recorded at each beginning.
-            plant.advance(i, min(ratio, n_steps - i), inner.command_torque, inner.plan)
+            world.advance()
         else:
             i_cycle, i = n_cycles, n_steps
     except (SimulationError, RunInterrupted) as exc:
@@ -282,6 +193,7 @@ __all__ = [
     "COMPLETE",
     "InterfaceCounts",
     "Setup",
+    "SimulatedWorld",
     "StageOutcome",
     "record_groups",
     "run_stage",
