@@ -22,6 +22,7 @@ from fcctl.compare.run import SPEC_FILE, SUMMARY_FILE
 from fcctl.errors import ConfigError
 from fcctl.plots.files import save_figure
 from fcctl.plots.section2 import COLORS, read_signals, stage_log_of, time_series_figure
+from fcctl.status import COMPLETE, FAILED
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -97,7 +98,7 @@ def _style() -> Any:
 
 
 def _metric(result: dict[str, Any], metric: str) -> float:
-    value = result["metrics"].get(metric) if result["status"] == "complete" else None
+    value = result["metrics"].get(metric) if result["status"] == COMPLETE else None
     return float(value) if isinstance(value, int | float) else float("nan")
 
 
@@ -182,10 +183,10 @@ def comparison_time_figure(
         for result in summary["results"]:
             if result["variant"] != variant["name"] or (axis and result["value"] != at):
                 continue
-            if result["run"] is None or result["status"] not in ("complete", "failed"):
+            if result["run"] is None or result["status"] not in (COMPLETE, FAILED):
                 continue
             log = stage_log_of(directory / result["run"])
-            label = variant["title"] + ("" if result["status"] == "complete" else " (failed)")
+            label = variant["title"] + ("" if result["status"] == COMPLETE else f" ({FAILED})")
             curves.append((label, read_signals(log)))
     title = f"{summary['name']}: over time"
     if axis:

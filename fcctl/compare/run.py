@@ -34,9 +34,10 @@ from fcctl.config.loader import (
 )
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError, Problem
+from fcctl.status import COMPLETE, FAILED, INTERRUPTED, PENDING
 from fcctl.sweep.points import available_metrics, flow, plain, run_id
 from fcctl.sweep.results import write_atomic, write_csv
-from fcctl.sweep.worker import COMPLETE, FAILED, RunOutcome, RunTask, StopCheck
+from fcctl.sweep.worker import RunOutcome, RunTask, StopCheck
 
 SPEC_FILE = "compare.yaml"
 SUMMARY_FILE = "summary.json"
@@ -258,13 +259,13 @@ def comparison_summary(
                 "variant": run.variant,
                 "value": run.value,
                 "run": f"{RUNS_DIR}/{run.slug}" if spec.keep == "runs" else None,
-                "status": outcome.status if outcome is not None else "pending",
+                "status": outcome.status if outcome is not None else PENDING,
                 "error": outcome.error if outcome is not None else None,
                 "metrics": ({k: _finite(v) for k, v in outcome.metrics.items()} if outcome else {}),
             }
         )
     complete = all(r["status"] == COMPLETE for r in results)
-    status = "interrupted" if stopped else "complete" if complete else "failed"
+    status = INTERRUPTED if stopped else COMPLETE if complete else FAILED
     columns = ["variant", *([spec.axis.path] if spec.axis else []), "status", *spec.metrics]
     rows = [
         [

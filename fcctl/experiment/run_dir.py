@@ -26,9 +26,9 @@ from fcctl.config import LoadedExperiment, resolved_yaml
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError, RunInterrupted, SimulationError
 from fcctl.experiment.metrics import stage_metrics
-from fcctl.experiment.record import COMPLETE
 from fcctl.experiment.runner import StageOutcome, StopCheck, run_stage
 from fcctl.spatial import se3_from_config
+from fcctl.status import COMPLETE, RUNNING
 
 SUMMARY = "summary.json"
 CONFIG = "config.yaml"
@@ -176,7 +176,7 @@ def simulate(
         "source": loaded.source,
         "config": CONFIG,
         "seed": config.seed,
-        "status": "running",
+        "status": RUNNING,
         "stages": {},
     }
     result = RunResult(out, summary)

@@ -16,8 +16,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from fcctl.experiment.record import COMPLETE
 from fcctl.plots.run import RunLogs, StageLog
+from fcctl.status import COMPLETE
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

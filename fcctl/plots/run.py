@@ -18,9 +18,9 @@ from ruamel.yaml import YAML, YAMLError
 
 from fcctl.config.models import STAGES
 from fcctl.errors import ConfigError
-from fcctl.experiment.record import COMPLETE, FAILED, INTERRUPTED
 from fcctl.experiment.run_dir import CONFIG, SUMMARY
 from fcctl.logs import LogError, pose_rows, read_topic
+from fcctl.status import COMPLETE, FAILED, INTERRUPTED
 
 #: Statuses a stage log can be marked with in its directory name (`run_dir.log_name`).
 MARKED_STATUSES = (FAILED, INTERRUPTED)

@@ -27,7 +27,8 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Protocol
 
 from fcctl.errors import FcctlError
-from fcctl.sweep.worker import FAILED, RunOutcome, RunTask, StopCheck, execute
+from fcctl.status import FAILED
+from fcctl.sweep.worker import RunOutcome, RunTask, StopCheck, execute
 
 #: The error of a run that killed its worker process.
 WORKER_DIED = "the worker process died during this run (killed, out of memory or a crash)"

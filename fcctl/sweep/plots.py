@@ -18,9 +18,9 @@ import numpy as np
 
 from fcctl.errors import FcctlError
 from fcctl.plots.files import save_figure
+from fcctl.status import COMPLETE
 from fcctl.sweep.points import read_resolved
 from fcctl.sweep.results import SPEC_FILE, read_records
-from fcctl.sweep.worker import COMPLETE
 
 FIGURES_DIR = "figures"
 _LINE_STYLES = ("-", "--", "-.", ":")

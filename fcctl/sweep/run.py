@@ -17,6 +17,7 @@ from typing import Any
 
 from fcctl.config import resolved_yaml
 from fcctl.errors import ConfigError
+from fcctl.status import COMPLETE, FAILED, INCOMPLETE, INTERRUPTED
 from fcctl.sweep.executors import Executor, LocalExecutor
 from fcctl.sweep.points import Run, Sweep, read_resolved
 from fcctl.sweep.results import (
@@ -35,7 +36,7 @@ from fcctl.sweep.results import (
     write_parquet,
     write_record,
 )
-from fcctl.sweep.worker import COMPLETE, FAILED, INTERRUPTED, RunOutcome, RunTask, StopCheck
+from fcctl.sweep.worker import RunOutcome, RunTask, StopCheck
 
 
 @dataclass(frozen=True)
@@ -226,7 +227,7 @@ def write_tables(out: Path, sweep: Sweep) -> tuple[Path, ...]:
         "complete": complete,
         "failed": failed,
         "pending": len(sweep.runs) - complete - failed,
-        "status": "complete" if complete + failed == len(sweep.runs) else "incomplete",
+        "status": COMPLETE if complete + failed == len(sweep.runs) else INCOMPLETE,
     }
     write_atomic(out / SUMMARY_FILE, json.dumps(summary, indent=2) + "\n")
     return out / CSV_FILE, out / PARQUET_FILE

@@ -16,11 +16,10 @@ from pathlib import Path
 from typing import Any
 
 from fcctl.config.models import ExperimentConfig
+from fcctl.status import COMPLETE, FAILED
 
 #: Polled by a run; returns a signal name to stop it (as `fcctl.experiment.runner`).
 StopCheck = Callable[[], str | None]
-
-COMPLETE, FAILED, INTERRUPTED = "complete", "failed", "interrupted"
 
 
 @dataclass(frozen=True)
