@@ -34,9 +34,10 @@ from fcctl.config.loader import (
 )
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError, Problem
+from fcctl.files import slug, write_atomic
 from fcctl.status import COMPLETE, FAILED, INTERRUPTED, PENDING
 from fcctl.sweep.points import available_metrics, flow, plain, run_id
-from fcctl.sweep.results import write_atomic, write_csv
+from fcctl.sweep.results import write_csv
 from fcctl.sweep.worker import RunOutcome, RunTask, StopCheck
 
 SPEC_FILE = "compare.yaml"
@@ -71,10 +72,6 @@ class Comparison:
 
     def resolved_yaml(self) -> str:
         return dump_yaml(self.resolved)
-
-
-def _slug(text: str) -> str:
-    return "".join(c if c.isalnum() or c in "._-" else "_" for c in text).strip("_")
 
 
 def load_comparison(path: str | Path, overrides: tuple[str, ...] = ()) -> Comparison:
@@ -152,10 +149,10 @@ def load_comparison(path: str | Path, overrides: tuple[str, ...] = ()) -> Compar
                     if str(moved) not in {str(p) for p in problems}:
                         problems.append(moved)
                 continue
-            suffix = "" if spec.axis is None else f"-{_slug(flow(plain(value)))}"
-            slug = f"{len(runs):03d}-{_slug(variant.name)}{suffix}"
+            suffix = "" if spec.axis is None else f"-{slug(flow(plain(value)))}"
+            name = f"{len(runs):03d}-{slug(variant.name)}{suffix}"
             rid = run_id(((axis_path, plain(value)),) if point else (), 0, variant.name)
-            runs.append(CompareRun(len(runs), rid, variant.name, plain(value), slug, config))
+            runs.append(CompareRun(len(runs), rid, variant.name, plain(value), name, config))
     if problems:
         raise ConfigError(problems[:20])
     resolved = plain(spec.model_dump(mode="json"))

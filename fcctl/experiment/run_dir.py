@@ -12,7 +12,6 @@ complete; its `status` is "complete" only when every stage completed.
 from __future__ import annotations
 
 import json
-import os
 import shutil
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -27,6 +26,7 @@ from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError, RunInterrupted, SimulationError
 from fcctl.experiment.metrics import stage_metrics
 from fcctl.experiment.runner import StageOutcome, StopCheck, run_stage
+from fcctl.files import write_atomic
 from fcctl.spatial import se3_from_config
 from fcctl.status import COMPLETE, RUNNING
 
@@ -143,9 +143,7 @@ def prepare_directory(out: Path, overwrite: bool) -> bool:
 
 def write_json(path: Path, data: dict[str, Any]) -> None:
     """Write JSON atomically (temporary file + rename): readers never see half a file."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
+    write_atomic(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
 def simulate(

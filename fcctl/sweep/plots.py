@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from fcctl.errors import FcctlError
+from fcctl.files import slug
 from fcctl.plots.files import save_figure
 from fcctl.status import COMPLETE
 from fcctl.sweep.points import read_resolved
@@ -129,10 +130,6 @@ def _label(value: Any) -> str:
     return f"{value:.4g}" if isinstance(value, float) else str(value)
 
 
-def _slug(text: str) -> str:
-    return "".join(c if c.isalnum() or c in "._-" else "_" for c in text)
-
-
 def plot_sweep(directory: Path) -> list[Path]:
     """Draw the figures of a sweep directory into DIR/figures/ (PNG and PDF).
 
@@ -220,7 +217,7 @@ def _line_figure(
     band = f"mean over {seeds} seeds, band min–max" if seeds > 1 else "one seed"
     fig.suptitle(f"{spec.get('name', 'sweep')}: {band}", fontsize=10)
     fig.tight_layout()
-    return save_figure(fig, out / f"metrics_vs_{_slug(axis.path)}")
+    return save_figure(fig, out / f"metrics_vs_{slug(axis.path)}")
 
 
 def _heat_map(
@@ -258,4 +255,4 @@ def _heat_map(
     fig.colorbar(image, ax=panels[0].tolist(), label=metric, shrink=0.9)
     seeds = len(spec.get("seeds", [])) or 1
     fig.suptitle(f"{spec.get('name', 'sweep')}: {metric}, mean over {seeds} seed(s)", fontsize=10)
-    return save_figure(fig, out / _slug(metric))
+    return save_figure(fig, out / slug(metric))

@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
+
+from fcctl.files import replacing, write_atomic
 
 SPEC_FILE = "sweep.yaml"
 BASE_FILE = "base.yaml"
@@ -33,16 +34,6 @@ SUMMARY_FILE = "summary.json"
 def is_sweep_directory(directory: Path) -> bool:
     """True if `directory` holds a sweep (its `sweep.yaml`)."""
     return (directory / SPEC_FILE).is_file()
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write text so that readers (and a later resume) see the whole file or none of it."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "w", encoding="utf-8") as stream:
-        stream.write(text)
-        stream.flush()
-        os.fsync(stream.fileno())
-    os.replace(tmp, path)
 
 
 def write_record(directory: Path, record: dict[str, Any]) -> Path:
@@ -117,13 +108,11 @@ def _csv_cell(value: Any) -> str:
 
 
 def write_csv(path: Path, columns: Sequence[str], rows: Sequence[dict[str, Any]]) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w", encoding="utf-8", newline="") as stream:
+    with replacing(path) as tmp, open(tmp, "w", encoding="utf-8", newline="") as stream:
         writer = csv.writer(stream)
         writer.writerow(columns)
         for row in rows:
             writer.writerow([_csv_cell(row[c]) for c in columns])
-    os.replace(tmp, path)
 
 
 def write_parquet(path: Path, columns: Sequence[str], rows: Sequence[dict[str, Any]]) -> None:
@@ -148,6 +137,5 @@ def write_parquet(path: Path, columns: Sequence[str], rows: Sequence[dict[str, A
             arrays[name] = pa.array(
                 [None if v is None else json.dumps(v) for v in values], type=pa.string()
             )
-    tmp = path.with_name(f".{path.name}.tmp")
-    pq.write_table(pa.table(arrays), tmp)
-    os.replace(tmp, path)
+    with replacing(path) as tmp:
+        pq.write_table(pa.table(arrays), tmp)

@@ -17,6 +17,7 @@ from typing import Any
 
 from fcctl.config import resolved_yaml
 from fcctl.errors import ConfigError
+from fcctl.files import write_atomic
 from fcctl.status import COMPLETE, FAILED, INCOMPLETE, INTERRUPTED
 from fcctl.sweep.executors import Executor, LocalExecutor
 from fcctl.sweep.points import Run, Sweep, read_resolved
@@ -31,7 +32,6 @@ from fcctl.sweep.results import (
     read_records,
     table_columns,
     table_rows,
-    write_atomic,
     write_csv,
     write_parquet,
     write_record,
