@@ -183,7 +183,7 @@ def simulate(
 
 
 def _plot(directory: Path) -> None:
-    from fcctl.plots import plot_directory
+    from fcctl.directories import plot_directory
 
     written = guarded(lambda: plot_directory(directory))
     typer.echo("\n".join(f"wrote {path}" for path in written))
@@ -222,11 +222,13 @@ def design_sensor(
     ],
 ) -> None:
     """Design a large compliant sensor from measurement units and external springs (paper §5)."""
+    from fcctl.plots.sensor import write_layout_figure
     from fcctl.sensor_design import write_sensor_design
 
     written = guarded(lambda: write_sensor_design(spec, out))
+    figure_file = guarded(lambda: write_layout_figure(written.design, out))
     typer.echo(written.table)
-    typer.echo(f"\nwrote {written.sensor_file} and {written.figure_file}")
+    typer.echo(f"\nwrote {written.sensor_file} and {figure_file}")
 
 
 @app.command()

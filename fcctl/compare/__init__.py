@@ -2,7 +2,7 @@
 
     comparison = load_comparison("configs/section2/compare_interface_period.yaml")
     result = run_comparison(comparison, Path("runs/t0"), workers=2)
-    plot_comparison(Path("runs/t0"))                   # fcctl.compare.plots
+    plot_comparison(Path("runs/t0"))                   # figures: fcctl.plots.comparison
 
 See `fcctl.compare.run` for the directory layout and `fcctl.compare.spec` for the spec.
 """
@@ -15,6 +15,7 @@ from fcctl.compare.run import (
     Comparison,
     is_comparison_directory,
     load_comparison,
+    plot_comparison,
     run_comparison,
     table_text,
 )
@@ -27,6 +28,7 @@ __all__ = [
     "Comparison",
     "is_comparison_directory",
     "load_comparison",
+    "plot_comparison",
     "run_comparison",
     "table_text",
 ]

@@ -22,6 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ruamel.yaml import YAMLError
+
 from fcctl.compare.spec import CompareSpec
 from fcctl.config import load_experiment
 from fcctl.config.loader import (
@@ -36,7 +38,7 @@ from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError, Problem
 from fcctl.files import slug, write_atomic
 from fcctl.status import COMPLETE, FAILED, INTERRUPTED, PENDING
-from fcctl.sweep.points import available_metrics, flow, plain, run_id
+from fcctl.sweep.points import available_metrics, flow, plain, read_resolved, run_id
 from fcctl.sweep.results import write_csv
 from fcctl.sweep.worker import RunOutcome, RunTask, StopCheck
 
@@ -347,6 +349,26 @@ def _better(a: float | None, b: float | None) -> str | None:
     return "a" if abs(a) < abs(b) else "b"
 
 
+def plot_comparison(directory: Path) -> list[Path]:
+    """Write the figures of a comparison directory (`fcctl.plots.comparison`).
+
+    Returns:
+        The files, PNG before PDF for each figure.
+
+    Raises:
+        ConfigError: not a finished comparison, or a run's log is missing or unreadable.
+    """
+    from fcctl.plots.comparison import write_comparison_figures
+
+    directory = Path(directory)
+    try:
+        summary = json.loads((directory / SUMMARY_FILE).read_text(encoding="utf-8"))
+        spec = read_resolved(directory / SPEC_FILE)
+    except (OSError, ValueError, YAMLError) as exc:
+        raise ConfigError.single(str(directory), f"not a finished comparison: {exc}") from None
+    return write_comparison_figures(directory, summary, spec)
+
+
 def is_comparison_directory(path: Path) -> bool:
     """True if `path` holds a comparison (its compare.yaml)."""
     return (Path(path) / SPEC_FILE).is_file()
@@ -391,6 +413,7 @@ __all__ = [
     "contrast",
     "is_comparison_directory",
     "load_comparison",
+    "plot_comparison",
     "run_comparison",
     "table_text",
 ]

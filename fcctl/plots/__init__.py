@@ -1,22 +1,27 @@
-"""Paper-style figures of a run directory, from its logs alone (paper §6, Fig. 9-12).
+"""All of fcctl's figures: paper-style figures of a run, from its logs alone (paper §6,
+Fig. 9-12), and those of sweeps, comparisons and sensor designs.
 
 `plot_run(run_dir)` reads a run directory written by `fcctl simulate` (`read_run`), builds the
 figures (`position_figure`, `orientation_figure`, `delta_force_figure`, each returning a
 matplotlib `Figure` and never showing it) and writes each as PNG and PDF into the run
-directory, named after the paper figure it reproduces (`figure_names`). `plot_directory`
-also accepts a sweep directory and hands it to the sweep's own plots.
+directory, named after the paper figure it reproduces (`figure_names`).
+
+    fcctl.plots.sweep        each metric of a sweep against its axes (from its records)
+    fcctl.plots.comparison   the metrics, time series and trade-off of a comparison
+    fcctl.plots.sensor       the layout of a sensor design (paper §5, Fig. 7)
+
+The sweep and comparison figures take plain data (the records, the summary); reading those
+directories is `fcctl.sweep` and `fcctl.compare`, which call down here, never the reverse
+(`fcctl.directories.plot_directory` tells the kinds of directory apart for `fcctl plot`).
 
 matplotlib is imported only inside the functions that draw (Agg canvas, no pyplot state).
 """
 
 from __future__ import annotations
 
-import importlib
-from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING
 
-from fcctl.errors import ConfigError
 from fcctl.plots.figures import (
     LEGEND,
     FigureNames,
@@ -35,25 +40,17 @@ if TYPE_CHECKING:
 __all__ = [
     "FORMATS",
     "LEGEND",
-    "SWEEP_FILE",
     "FigureNames",
     "RunLogs",
     "StageLog",
     "delta_force_figure",
     "figure_names",
     "orientation_figure",
-    "plot_directory",
     "plot_run",
     "position_figure",
     "read_run",
     "stage_label",
 ]
-
-#: File formats every figure is written in.
-#: A directory holding this file is a sweep, not a run.
-SWEEP_FILE = "sweep.yaml"
-#: A directory holding this file is a comparison (`fcctl compare`).
-COMPARE_FILE = "compare.yaml"
 
 
 def plot_run(run_dir: Path) -> list[Path]:
@@ -118,38 +115,3 @@ def _section2_figures(run: RunLogs) -> list[tuple[str, Figure]]:
         (f"{run.name}_{kind}", time_series_figure(curves, panels, f"experiment {run.name}: {kind}"))
         for kind, panels in present
     ]
-
-
-def plot_directory(path: Path) -> list[Path]:
-    """Write the figures of a run directory, or of a sweep directory (one with sweep.yaml).
-
-    Raises:
-        ConfigError: see `plot_run`; for a sweep, also when the sweep plots are not available
-            in this installation.
-    """
-    path = Path(path)
-    if (path / SWEEP_FILE).is_file():
-        return _sweep_plotter(path)(path)
-    if (path / COMPARE_FILE).is_file():
-        from fcctl.compare.plots import plot_comparison
-
-        return plot_comparison(path)
-    return plot_run(path)
-
-
-def _sweep_plotter(path: Path) -> Callable[[Path], list[Path]]:
-    """`fcctl.sweep.plots.plot_sweep`, imported only for a sweep directory."""
-    try:
-        module = importlib.import_module("fcctl.sweep.plots")
-    except ModuleNotFoundError as exc:
-        if exc.name not in {"fcctl.sweep", "fcctl.sweep.plots"}:
-            raise  # a broken dependency inside the sweep plots is a bug, not bad input
-        module = None
-    plot_sweep = getattr(module, "plot_sweep", None)
-    if plot_sweep is None:
-        raise ConfigError.single(
-            str(path),
-            f"is a sweep directory ({SWEEP_FILE}) but sweep plots are not available in this "
-            "installation (no fcctl.sweep.plots.plot_sweep)",
-        )
-    return cast(Callable[[Path], list[Path]], plot_sweep)

@@ -1,8 +1,9 @@
 """Design of a large compliant force-torque sensor from small units and springs (paper §5).
 
 `design_from_file(spec)` computes a design spec, `write_sensor_design(spec, out)` also writes
-`sensor.yaml` (key `stiffness_matrix`, for `sensor: {design: ...}` in an experiment) and the
-layout figure, and `stiffness_from_design_file(path)` is what the experiment loader calls.
+`sensor.yaml` (key `stiffness_matrix`, for `sensor: {design: ...}` in an experiment), and
+`stiffness_from_design_file(path)` is what the experiment loader calls. The layout figure is
+drawn by `fcctl.plots.sensor`.
 """
 
 from fcctl.sensor_design.files import (

@@ -20,7 +20,6 @@ from fcctl.sensor_design.model import SensorDesign, SpecError, design_sensor
 from fcctl.sensor_design.spec import SensorDesignSpec
 
 SENSOR_FILE = "sensor.yaml"
-FIGURE_FILE = "layout.png"
 
 AXIS_NAMES = ("x", "y", "z", "alpha", "beta", "gamma")
 
@@ -63,13 +62,11 @@ class WrittenDesign:
         design: the computed sensor.
         table: the human-readable summary (plain text, one line per row).
         sensor_file: path of `sensor.yaml`.
-        figure_file: path of the layout figure (PNG).
     """
 
     design: SensorDesign
     table: str
     sensor_file: Path
-    figure_file: Path
 
 
 def design_from_document(doc: YamlDocument) -> SensorDesign:
@@ -172,7 +169,9 @@ def _sensor_file_data(design: SensorDesign) -> dict[str, Any]:
 
 
 def write_sensor_design(spec_path: str | Path, out_dir: str | Path) -> WrittenDesign:
-    """Compute a design spec and write `sensor.yaml` and the layout figure into `out_dir`.
+    """Compute a design spec and write `sensor.yaml` into `out_dir`.
+
+    Its layout figure is `fcctl.plots.sensor.write_layout_figure(written.design, out_dir)`.
 
     Args:
         spec_path: design spec (YAML).
@@ -181,20 +180,18 @@ def write_sensor_design(spec_path: str | Path, out_dir: str | Path) -> WrittenDe
     Raises:
         ConfigError: bad spec (located) or an output directory that cannot be written.
     """
-    from fcctl.sensor_design.figure import layout_figure
     from fcctl.sensor_design.report import design_table
 
     design = design_from_file(spec_path)
     out = Path(out_dir)
-    sensor_file, figure_file = out / SENSOR_FILE, out / FIGURE_FILE
+    sensor_file = out / SENSOR_FILE
     text = sensor_file_text(design, str(Path(spec_path).resolve()))
     try:
         out.mkdir(parents=True, exist_ok=True)
         sensor_file.write_text(text, encoding="utf-8")
-        layout_figure(design).savefig(figure_file, dpi=120)
     except OSError as exc:
         raise ConfigError.single(str(out), f"cannot write the design: {exc}") from None
-    return WrittenDesign(design, design_table(design), sensor_file, figure_file)
+    return WrittenDesign(design, design_table(design), sensor_file)
 
 
 def _floats(array: np.ndarray) -> Any:

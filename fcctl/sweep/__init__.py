@@ -2,7 +2,7 @@
 
     sweep = load_sweep("configs/sweeps/drift_vs_friction.yaml")   # validates every run
     result = run_sweep(sweep, Path("runs/friction"), executor=LocalExecutor(2))
-    plot_sweep(Path("runs/friction"))                              # fcctl.sweep.plots
+    plot_sweep(Path("runs/friction"))                              # into DIR/figures/
 
 Every finished run is recorded at once under DIR/points/; running the same sweep into the same
 directory again does only what is missing. See `fcctl.sweep.results` for the directory layout.
@@ -18,7 +18,7 @@ from fcctl.sweep.executors import (
     LocalExecutor,
 )
 from fcctl.sweep.points import Run, Sweep, available_metrics, load_sweep
-from fcctl.sweep.results import is_sweep_directory, read_records
+from fcctl.sweep.results import is_sweep_directory, plot_sweep, read_records
 from fcctl.sweep.run import SweepProgress, SweepResult, run_sweep, write_tables
 from fcctl.sweep.spec import AxisSpec, RandomSpec, RangeSpec, SweepSpec
 
@@ -39,6 +39,7 @@ __all__ = [
     "available_metrics",
     "is_sweep_directory",
     "load_sweep",
+    "plot_sweep",
     "read_records",
     "run_sweep",
     "write_tables",

@@ -7,6 +7,7 @@
     DIR/results.csv         one row per run: index, run_id, swept values, seed, stage, status,
     DIR/results.parquet     error, metrics, wall_s, worker; rebuilt from points/
     DIR/summary.json        counts: runs, complete, failed, pending
+    DIR/figures/            `fcctl plot DIR` (`plot_sweep`): each metric against the axes
 
 A record is written to a temporary file, flushed to disk and renamed over its final name, so a
 sweep killed at any moment leaves only whole records; the runs in flight are simply not there.
@@ -29,6 +30,7 @@ RUNS_DIR = "runs"
 CSV_FILE = "results.csv"
 PARQUET_FILE = "results.parquet"
 SUMMARY_FILE = "summary.json"
+FIGURES_DIR = "figures"
 
 
 def is_sweep_directory(directory: Path) -> bool:
@@ -139,3 +141,25 @@ def write_parquet(path: Path, columns: Sequence[str], rows: Sequence[dict[str, A
             )
     with replacing(path) as tmp:
         pq.write_table(pa.table(arrays), tmp)
+
+
+def plot_sweep(directory: Path) -> list[Path]:
+    """Draw the figures of a sweep directory into DIR/figures/ (`fcctl.plots.sweep`).
+
+    Returns:
+        The PNG and PDF paths written.
+
+    Raises:
+        PlotError: not a sweep directory, no run recorded, or not one or two swept axes.
+    """
+    from fcctl.plots.sweep import PlotError, write_sweep_figures
+    from fcctl.sweep.points import read_resolved
+
+    directory = Path(directory)
+    spec_file = directory / SPEC_FILE
+    if not spec_file.is_file():
+        raise PlotError(f"{directory}: not a sweep directory (no {SPEC_FILE})")
+    records = list(read_records(directory).values())
+    if not records:
+        raise PlotError(f"{directory}: no run recorded yet")
+    return write_sweep_figures(read_resolved(spec_file), records, directory / FIGURES_DIR)

@@ -8,10 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fcctl.compare import load_comparison, run_comparison
-from fcctl.compare.plots import plot_comparison
+from fcctl.compare import load_comparison, plot_comparison, run_comparison
 from fcctl.compare.run import contrast
-from fcctl.plots import plot_directory
+from fcctl.directories import plot_directory
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 SPEC = f"""name: small
@@ -113,7 +112,7 @@ def test_the_figures_show_the_table_and_the_logs(small: Path) -> None:
         "small_time.pdf",
     ]
     summary = json.loads((small / "summary.json").read_text())
-    from fcctl.compare.plots import metrics_figure
+    from fcctl.plots.comparison import metrics_figure
 
     figure = metrics_figure(summary)
     first = figure.axes[0]

@@ -18,6 +18,7 @@ import pytest
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from fcctl.directories import plot_directory
 from fcctl.errors import ConfigError
 from fcctl.experiment.metrics import pose_deviation
 from fcctl.experiment.record import StageRecord
@@ -26,7 +27,6 @@ from fcctl.plots import (
     RunLogs,
     delta_force_figure,
     orientation_figure,
-    plot_directory,
     plot_run,
     position_figure,
     read_run,
@@ -362,7 +362,7 @@ def test_a_sweep_directory_without_sweep_plots_is_a_config_error(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     (tmp_path / "sweep.yaml").write_text("name: s\n")
-    monkeypatch.setitem(sys.modules, "fcctl.sweep.plots", None)  # as if not installed
+    monkeypatch.setitem(sys.modules, "fcctl.sweep", None)  # as if not installed
     with pytest.raises(ConfigError, match="sweep plots are not available") as info:
         plot_directory(tmp_path)
     assert info.value.problems[0].location.source == str(tmp_path)
@@ -373,9 +373,9 @@ def test_a_sweep_directory_goes_to_the_sweep_plots(
 ) -> None:
     (tmp_path / "sweep.yaml").write_text("name: s\n")
     calls: list[Path] = []
-    module = types.ModuleType("fcctl.sweep.plots")
+    module = types.ModuleType("fcctl.sweep")
     module.plot_sweep = lambda directory: calls.append(directory) or [directory / "a.png"]  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "fcctl.sweep.plots", module)
+    monkeypatch.setitem(sys.modules, "fcctl.sweep", module)
     assert plot_directory(tmp_path) == [tmp_path / "a.png"]
     assert calls == [tmp_path]
     # any other directory goes to plot_run

@@ -1,4 +1,4 @@
-"""plot_sweep: the numbers it draws (means and spread over seeds), and the files it writes."""
+"""plot_sweep and fcctl.plots.sweep: the numbers drawn (means and spread over seeds), the files."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fcctl.sweep import InProcessExecutor, load_sweep, read_records, run_sweep
-from fcctl.sweep.plots import PlotError, aggregate, grid_mean, plot_sweep, swept_axes
+from fcctl.plots.sweep import PlotError, aggregate, grid_mean, swept_axes
+from fcctl.sweep import InProcessExecutor, load_sweep, plot_sweep, read_records, run_sweep
 from fcctl.sweep.points import read_resolved
 
 from .conftest import METRICS, SHORT

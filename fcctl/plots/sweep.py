@@ -1,10 +1,14 @@
-"""Figures of a sweep directory: each metric against the swept axis or axes.
+"""Figures of a sweep: each metric against the swept axis or axes, from its records.
 
 One swept axis: a panel per metric, for each stage a line of the mean over seeds with a band
 from the smallest to the largest seed's value. Two swept axes: per metric, a heat map of the
 mean over seeds for each stage, one colour scale for all stages. Failed runs are left out (a
 point where every seed failed is a gap, counted in the title). matplotlib (Agg) is imported
 here, never `show()`n.
+
+The data are plain: the resolved spec (`sweep.yaml` as a dict) and the run records (one dict
+per run, as `fcctl.sweep.results` writes them); `fcctl.sweep.plot_sweep` reads them from a
+sweep directory and hands them here.
 """
 
 from __future__ import annotations
@@ -20,16 +24,13 @@ from fcctl.errors import FcctlError
 from fcctl.files import slug
 from fcctl.plots.files import save_figure
 from fcctl.status import COMPLETE
-from fcctl.sweep.points import read_resolved
-from fcctl.sweep.results import SPEC_FILE, read_records
 
-FIGURES_DIR = "figures"
 _LINE_STYLES = ("-", "--", "-.", ":")
 _MARKERS = ("o", "s", "^", "x")
 
 
 class PlotError(FcctlError):
-    """A sweep directory that cannot be plotted (no sweep, nothing recorded, too many axes)."""
+    """A sweep that cannot be plotted (no sweep, nothing recorded, too many axes)."""
 
 
 @dataclass(frozen=True)
@@ -130,26 +131,30 @@ def _label(value: Any) -> str:
     return f"{value:.4g}" if isinstance(value, float) else str(value)
 
 
-def plot_sweep(directory: Path) -> list[Path]:
-    """Draw the figures of a sweep directory into DIR/figures/ (PNG and PDF).
+def write_sweep_figures(
+    spec: dict[str, Any], records: list[dict[str, Any]], out: Path
+) -> list[Path]:
+    """Draw the figures of a sweep into the directory `out` (created), as PNG and PDF.
+
+    Args:
+        spec: the resolved sweep spec (axes, combine, stages, seeds, metrics, name).
+        records: one record per recorded run (index, values, stage, status, metrics).
+        out: where the figures go (a sweep directory's `figures/`).
 
     Returns:
         The PNG and PDF paths written.
 
     Raises:
-        PlotError: not a sweep directory, no run recorded, or more than two swept axes.
+        PlotError: no swept axis or more than two (nothing is written then).
     """
-    spec_file = directory / SPEC_FILE
-    if not spec_file.is_file():
-        raise PlotError(f"{directory}: not a sweep directory (no {SPEC_FILE})")
-    spec = read_resolved(spec_file)
-    records = list(read_records(directory).values())
-    if not records:
-        raise PlotError(f"{directory}: no run recorded yet")
     axes = swept_axes(spec, records)
+    if len(axes) not in (1, 2):
+        raise PlotError(
+            f"{out.parent}: {len(axes)} swept axes; the sweep figures show one or two "
+            "(the results table has them all)"
+        )
     stages = [s for s in spec.get("stages", []) if any(r["stage"] == s for r in records)]
     metrics = list(spec.get("metrics", []))
-    out = directory / FIGURES_DIR
     out.mkdir(exist_ok=True)
 
     import matplotlib
@@ -164,11 +169,6 @@ def plot_sweep(directory: Path) -> list[Path]:
         elif len(axes) == 2:
             for metric in metrics:
                 written += _heat_map(plt, out, spec, records, axes, stages, metric)
-        else:
-            raise PlotError(
-                f"{directory}: {len(axes)} swept axes; plot_sweep draws one or two "
-                "(the results table has them all)"
-            )
     finally:
         plt.close("all")
     return written

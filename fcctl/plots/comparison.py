@@ -1,4 +1,4 @@
-"""Figures of a comparison directory, from its summary and its runs' logs alone.
+"""Figures of a comparison, from its summary and its runs' logs alone.
 
 - ``NAME_metrics``: each metric against the axis (one line per variant), or as bars per
   variant without an axis.
@@ -7,19 +7,17 @@
 - ``NAME_tradeoff``: one metric against another, one point per variant and axis value.
 
 Each as PNG and PDF in the comparison directory; matplotlib on an Agg canvas, never shown.
+The data are plain: the comparison's summary.json and resolved spec (compare.yaml) as dicts;
+`fcctl.compare.plot_comparison` reads them from a comparison directory and hands them here.
 """
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from ruamel.yaml import YAML
 
-from fcctl.compare.run import SPEC_FILE, SUMMARY_FILE
-from fcctl.errors import ConfigError
 from fcctl.plots.files import save_figure
 from fcctl.plots.section2 import COLORS, read_signals, stage_log_of, time_series_figure
 from fcctl.status import COMPLETE, FAILED
@@ -51,23 +49,19 @@ METRIC_LABELS = {
 }
 
 
-def _read(directory: Path) -> tuple[dict[str, Any], dict[str, Any]]:
-    try:
-        summary = json.loads((directory / SUMMARY_FILE).read_text(encoding="utf-8"))
-        spec = YAML(typ="safe", pure=True).load((directory / SPEC_FILE).read_text("utf-8"))
-    except (OSError, ValueError) as exc:
-        raise ConfigError.single(str(directory), f"not a finished comparison: {exc}") from None
-    return summary, spec
+def write_comparison_figures(
+    directory: Path, summary: dict[str, Any], spec: dict[str, Any]
+) -> list[Path]:
+    """Write the figures of a comparison into its directory; returns the files, PNG first.
 
-
-def plot_comparison(directory: Path) -> list[Path]:
-    """Write the figures of a comparison directory; returns the files, PNG before PDF.
+    Args:
+        directory: the comparison directory (its runs' logs under the summary's ``run``).
+        summary: its summary.json (name, metrics, variants, axis, results).
+        spec: its resolved spec (keep, figures).
 
     Raises:
-        ConfigError: not a finished comparison, or a run's log is missing or unreadable.
+        ConfigError: a run's log is missing or unreadable.
     """
-    directory = Path(directory)
-    summary, spec = _read(directory)
     name = summary["name"]
     written: list[Path] = []
     figures: list[tuple[str, Figure]] = [(f"{name}_metrics", metrics_figure(summary))]

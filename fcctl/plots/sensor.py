@@ -1,15 +1,18 @@
 """Figure of a sensor design: cross-section in the spirit of the paper's Fig. 7, the view along
 the main axis, the stiffness per axis (springs and units) and the use of the range.
 
-Returns a matplotlib `Figure` on the Agg canvas; never shows it (no pyplot state).
+`layout_figure` returns a matplotlib `Figure` on the Agg canvas and never shows it (no pyplot
+state); `write_layout_figure` writes it as `layout.png` next to the design's `sensor.yaml`.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from fcctl.errors import ConfigError
 from fcctl.sensor_design.model import SensorDesign
 from fcctl.sensor_design.spec import AXES
 
@@ -20,6 +23,24 @@ _SPRING = "tab:blue"
 _SPRING_2 = "tab:orange"
 _UNIT = "tab:green"
 _STEEL = "0.55"
+
+#: File name of the layout figure in a design's output directory (`fcctl design-sensor`).
+LAYOUT_FILE = "layout.png"
+LAYOUT_DPI = 120
+
+
+def write_layout_figure(design: SensorDesign, out_dir: Path) -> Path:
+    """Write the layout figure of `design` as `out_dir/layout.png`; returns its path.
+
+    Raises:
+        ConfigError: the file cannot be written (the message names the directory).
+    """
+    path = Path(out_dir) / LAYOUT_FILE
+    try:
+        layout_figure(design).savefig(path, dpi=LAYOUT_DPI)
+    except OSError as exc:
+        raise ConfigError.single(str(out_dir), f"cannot write the design: {exc}") from None
+    return path
 
 
 def layout_figure(design: SensorDesign) -> Figure:
