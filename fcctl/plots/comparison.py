@@ -20,6 +20,7 @@ import numpy as np
 
 from fcctl.plots.files import save_figure
 from fcctl.plots.section2 import COLORS, read_signals, stage_log_of, time_series_figure
+from fcctl.plots.style import new_figure, paper_style
 from fcctl.status import COMPLETE, FAILED
 
 if TYPE_CHECKING:
@@ -76,21 +77,6 @@ def write_comparison_figures(
     return written
 
 
-def _new_figure(size: tuple[float, float]) -> Figure:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    figure = Figure(figsize=size, layout="constrained")
-    FigureCanvasAgg(figure)
-    return figure
-
-
-def _style() -> Any:
-    from fcctl.plots.figures import _style as paper_style
-
-    return paper_style()
-
-
 def _metric(result: dict[str, Any], metric: str) -> float:
     value = result["metrics"].get(metric) if result["status"] == COMPLETE else None
     return float(value) if isinstance(value, int | float) else float("nan")
@@ -107,8 +93,8 @@ def metrics_figure(summary: dict[str, Any]) -> Figure:
     axis = summary.get("axis")
     columns = 2 if len(metrics) > 1 else 1
     rows = -(-len(metrics) // columns)
-    with _style():
-        figure = _new_figure((7.5 if columns == 2 else 6.0, 1.4 + 2.6 * rows))
+    with paper_style():
+        figure = new_figure((7.5 if columns == 2 else 6.0, 1.4 + 2.6 * rows))
         grid = figure.subplots(rows, columns, squeeze=False)
         for k in range(rows * columns, len(metrics), -1):
             grid.flat[k - 1].set_visible(False)
@@ -198,8 +184,8 @@ def comparison_time_figure(
 def tradeoff_figure(summary: dict[str, Any], x_metric: str, y_metric: str) -> Figure:
     """y against x, one point per variant and axis value (connected in axis order)."""
     axis = summary.get("axis")
-    with _style():
-        figure = _new_figure((6.4, 5.4))
+    with paper_style():
+        figure = new_figure((6.4, 5.4))
         axes = figure.subplots()
         for j, variant in enumerate(summary["variants"]):
             results = [r for r in summary["results"] if r["variant"] == variant["name"]]

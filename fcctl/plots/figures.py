@@ -12,11 +12,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from fcctl.plots.run import RunLogs, StageLog
+from fcctl.plots.style import new_figure, paper_style
 from fcctl.status import COMPLETE
 
 if TYPE_CHECKING:
@@ -130,8 +131,8 @@ def delta_force_figure(run: RunLogs) -> Figure:
     exerts along tcp z, −f_z of the contact wrench on the tool (/fcctl/contact/wrench, tcp
     frame, ground truth) [N], and the desired force from the controller state, dashed black.
     """
-    figure = _new_figure((7.5, 7.2))
-    with _style():
+    figure = new_figure((7.5, 7.2))
+    with paper_style():
         upper, lower = figure.subplots(2, 1, sharex=True)
         for k, log in enumerate(run.stages):
             _stage_line(upper, k, log, log.controller_time, log.delta)
@@ -174,8 +175,8 @@ def delta_force_figure(run: RunLogs) -> Figure:
 def _deviation_figure(
     run: RunLogs, row: int, scale: float, ylabel: str, quantity: str, paper: str | None
 ) -> Figure:
-    figure = _new_figure((7.5, 5.6))
-    with _style():
+    figure = new_figure((7.5, 5.6))
+    with paper_style():
         axes = figure.subplots()
         for k, log in enumerate(run.stages):
             _stage_line(axes, k, log, log.controller_time, scale * log.desired_deviation[:, row])
@@ -186,32 +187,6 @@ def _deviation_figure(
         axes.set_title(_headline(run, quantity, paper))
         _legend(figure, axes, run, lambda log: (log.controller_time, log.desired_deviation[:, row]))
     return figure
-
-
-def _new_figure(size: tuple[float, float]) -> Figure:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    with _style():
-        figure = Figure(figsize=size, layout="constrained")
-    FigureCanvasAgg(figure)
-    return figure
-
-
-def _style() -> Any:
-    import matplotlib
-
-    return matplotlib.rc_context(
-        {
-            "font.size": 11.0,
-            "axes.titlesize": 11.0,
-            "axes.labelsize": 11.0,
-            "legend.fontsize": 10.0,
-            "legend.title_fontsize": 10.0,
-            "xtick.labelsize": 10.0,
-            "ytick.labelsize": 10.0,
-        }
-    )
 
 
 def _stage_line(axes: Axes, index: int, log: StageLog, t: np.ndarray, values: np.ndarray) -> None:

@@ -29,6 +29,7 @@ import numpy as np
 
 from fcctl.errors import ConfigError
 from fcctl.logs import LogError, pose_rows, read_topic
+from fcctl.plots.style import new_figure, paper_style
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -166,12 +167,8 @@ def time_series_figure(
         title: the figure's title.
         window: time range [s]; default: all.
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    with _style():
-        figure = Figure(figsize=(7.5, 1.6 + 2.3 * len(signals)), layout="constrained")
-        FigureCanvasAgg(figure)
+    with paper_style():
+        figure = new_figure((7.5, 1.6 + 2.3 * len(signals)))
         panels = np.atleast_1d(figure.subplots(len(signals), 1, sharex=True, squeeze=False)[:, 0])
         widths = np.linspace(2.2, 1.0, max(2, len(curves)))
         for axes, name in zip(panels, signals, strict=True):
@@ -227,12 +224,6 @@ def time_series_figure(
                     labels.append(label)
         figure.legend(handles, labels, loc="outside lower center", ncols=2, frameon=False)
     return figure
-
-
-def _style() -> Any:
-    from fcctl.plots.figures import _style as paper_style
-
-    return paper_style()
 
 
 def stage_log_of(run_dir: Path) -> Path:

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from fcctl.errors import ConfigError
+from fcctl.plots.style import new_figure
 from fcctl.sensor_design.model import SensorDesign
 from fcctl.sensor_design.spec import AXES
 
@@ -52,11 +53,7 @@ def layout_figure(design: SensorDesign) -> Figure:
     Returns:
         A figure on an Agg canvas; save it with `figure.savefig(path)`.
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    figure = Figure(figsize=(15.0, 9.5), layout="constrained")
-    FigureCanvasAgg(figure)
+    figure = new_figure((15.0, 9.5))
     grid = figure.add_gridspec(2, 3, height_ratios=(1.25, 1.0))
     _cross_section(figure.add_subplot(grid[0, :2]), design)
     _axial_view(figure.add_subplot(grid[0, 2]), design)

@@ -3,8 +3,8 @@
 One swept axis: a panel per metric, for each stage a line of the mean over seeds with a band
 from the smallest to the largest seed's value. Two swept axes: per metric, a heat map of the
 mean over seeds for each stage, one colour scale for all stages. Failed runs are left out (a
-point where every seed failed is a gap, counted in the title). matplotlib (Agg) is imported
-here, never `show()`n.
+point where every seed failed is a gap, counted in the title). matplotlib on an Agg canvas,
+never shown (no pyplot state).
 
 The data are plain: the resolved spec (`sweep.yaml` as a dict) and the run records (one dict
 per run, as `fcctl.sweep.results` writes them); `fcctl.sweep.plot_sweep` reads them from a
@@ -23,6 +23,7 @@ import numpy as np
 from fcctl.errors import FcctlError
 from fcctl.files import slug
 from fcctl.plots.files import save_figure
+from fcctl.plots.style import new_figure
 from fcctl.status import COMPLETE
 
 _LINE_STYLES = ("-", "--", "-.", ":")
@@ -156,26 +157,15 @@ def write_sweep_figures(
     stages = [s for s in spec.get("stages", []) if any(r["stage"] == s for r in records)]
     metrics = list(spec.get("metrics", []))
     out.mkdir(exist_ok=True)
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    if len(axes) == 1:
+        return _line_figure(out, spec, records, axes[0], stages, metrics)
     written: list[Path] = []
-    try:
-        if len(axes) == 1:
-            written += _line_figure(plt, out, spec, records, axes[0], stages, metrics)
-        elif len(axes) == 2:
-            for metric in metrics:
-                written += _heat_map(plt, out, spec, records, axes, stages, metric)
-    finally:
-        plt.close("all")
+    for metric in metrics:
+        written += _heat_map(out, spec, records, axes, stages, metric)
     return written
 
 
 def _line_figure(
-    plt: Any,
     out: Path,
     spec: dict[str, Any],
     records: list[dict[str, Any]],
@@ -185,9 +175,8 @@ def _line_figure(
 ) -> list[Path]:
     numeric = _numeric(axis.values)
     x = np.array(axis.values, dtype=float) if numeric else np.arange(len(axis.values))
-    fig, panels = plt.subplots(
-        len(metrics), 1, figsize=(6.4, 1.2 + 2.0 * len(metrics)), sharex=True, squeeze=False
-    )
+    fig = new_figure((6.4, 1.2 + 2.0 * len(metrics)), layout=None)
+    panels = fig.subplots(len(metrics), 1, sharex=True, squeeze=False)
     seeds = len(spec.get("seeds", [])) or 1
     for panel, metric in zip(panels[:, 0], metrics, strict=True):
         failed = 0
@@ -221,7 +210,6 @@ def _line_figure(
 
 
 def _heat_map(
-    plt: Any,
     out: Path,
     spec: dict[str, Any],
     records: list[dict[str, Any]],
@@ -233,9 +221,8 @@ def _heat_map(
     grids = [grid_mean(records, rows, cols, metric, stage) for stage in stages]
     finite = np.concatenate([g[np.isfinite(g)] for g in grids])
     vmin, vmax = (float(finite.min()), float(finite.max())) if len(finite) else (0.0, 1.0)
-    fig, panels = plt.subplots(
-        1, len(stages), figsize=(1.0 + 3.6 * len(stages), 3.8), squeeze=False, sharey=True
-    )
+    fig = new_figure((1.0 + 3.6 * len(stages), 3.8), layout=None)
+    panels = fig.subplots(1, len(stages), squeeze=False, sharey=True)
     image = None
     for panel, stage, grid in zip(panels[0], stages, grids, strict=True):
         image = panel.imshow(
@@ -252,6 +239,7 @@ def _heat_map(
                 color = "k" if bright else "w"
                 panel.text(j, i, text, ha="center", va="center", fontsize=7, color=color)
     panels[0, 0].set_ylabel(rows.title, fontsize=8)
+    assert image is not None  # a recorded stage has a panel
     fig.colorbar(image, ax=panels[0].tolist(), label=metric, shrink=0.9)
     seeds = len(spec.get("seeds", [])) or 1
     fig.suptitle(f"{spec.get('name', 'sweep')}: {metric}, mean over {seeds} seed(s)", fontsize=10)
