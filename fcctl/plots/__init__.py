@@ -89,28 +89,28 @@ def plot_run(run_dir: Path) -> list[Path]:
     return written
 
 
-#: §2 figures of a run: (file suffix, the topic that marks the feature, panels).
+#: §2 figures of a run: (file suffix, the record group that marks the feature, panels).
 SECTION2_FIGURES = (
-    ("interface", "/fcctl/interface/state", ("interface", "normal_force")),
-    ("tracking", "/fcctl/object/tracking", ("tracking", "normal_force", "modification")),
-    ("impedance", "/fcctl/impedance/state", ("modification", "normal_force")),
-    ("feedforward", "/fcctl/robot/feedforward_wrench", ("pose_error", "normal_force")),
+    ("interface", "interface", ("interface", "normal_force")),
+    ("tracking", "tracking", ("tracking", "normal_force", "modification")),
+    ("impedance", "impedance", ("modification", "normal_force")),
+    ("feedforward", "feedforward", ("pose_error", "normal_force")),
 )
 
 
 def _section2_figures(run: RunLogs) -> list[tuple[str, Figure]]:
     """NAME_interface, NAME_tracking, NAME_impedance, NAME_feedforward: for each §2 feature
-    whose topic a stage log has, its signals over time, one line per stage."""
-    from fcctl.plots.section2 import has_topic, read_signals, time_series_figure
+    that a stage log recorded, its signals over time, one line per stage."""
+    from fcctl.plots.section2 import stage_signals, time_series_figure
 
     present = [
         (kind, panels)
-        for kind, topic, panels in SECTION2_FIGURES
-        if any(has_topic(log.path, topic) for log in run.stages)
+        for kind, group, panels in SECTION2_FIGURES
+        if any(log.record.has(group) for log in run.stages)
     ]
     if not present:
         return []
-    curves = [(stage_label(log), read_signals(log.path)) for log in run.stages]
+    curves = [(stage_label(log), stage_signals(log.record)) for log in run.stages]
     return [
         (f"{run.name}_{kind}", time_series_figure(curves, panels, f"experiment {run.name}: {kind}"))
         for kind, panels in present

@@ -19,7 +19,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from fcctl.plots.files import save_figure
-from fcctl.plots.section2 import COLORS, read_signals, stage_log_of, time_series_figure
+from fcctl.plots.run import read_run
+from fcctl.plots.section2 import COLORS, stage_signals, time_series_figure
 from fcctl.plots.style import new_figure, paper_style
 from fcctl.status import COMPLETE, FAILED
 
@@ -165,9 +166,9 @@ def comparison_time_figure(
                 continue
             if result["run"] is None or result["status"] not in (COMPLETE, FAILED):
                 continue
-            log = stage_log_of(directory / result["run"])
+            (log,) = read_run(directory / result["run"]).stages  # a comparison's run: one stage
             label = variant["title"] + ("" if result["status"] == COMPLETE else f" ({FAILED})")
-            curves.append((label, read_signals(log)))
+            curves.append((label, stage_signals(log.record)))
     title = f"{summary['name']}: over time"
     if axis:
         unit = f" {axis['unit']}" if axis["unit"] else ""

@@ -2,8 +2,8 @@
 
 Nothing here comes from the memory of a run: the experiment name and desired wrench are read
 from ``config.yaml``, the stages from ``summary.json``, every curve from the stage's rosbag2
-log (``DIR/<stage>/``, or ``DIR/<stage>.failed/`` / ``.interrupted/``) through
-`fcctl.logs.read_topic`. Layout and topics: DESIGN.md §5.
+log (``DIR/<stage>/``, or ``DIR/<stage>.failed/`` / ``.interrupted/``), read once with
+`fcctl.logs.read_stage`. Layout and topics: docs/design.md §5.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from ruamel.yaml import YAML, YAMLError
@@ -19,8 +19,11 @@ from ruamel.yaml import YAML, YAMLError
 from fcctl.config.models import STAGES
 from fcctl.errors import ConfigError
 from fcctl.experiment.run_dir import CONFIG, SUMMARY
-from fcctl.logs import LogError, pose_rows, read_topic
+from fcctl.logs import LogError, read_stage
 from fcctl.status import COMPLETE, FAILED, INTERRUPTED
+
+if TYPE_CHECKING:
+    from fcctl.experiment.record import StageRecord
 
 #: Statuses a stage log can be marked with in its directory name (`run_dir.log_name`).
 MARKED_STATUSES = (FAILED, INTERRUPTED)
@@ -34,6 +37,8 @@ class StageLog:
         stage: compensation stage (none, 4.2, 4.3, 4.4).
         status: complete, failed or interrupted (from the log's directory name).
         path: the stage's rosbag2 directory.
+        record: the whole stage log as read back (`fcctl.logs.read_stage`), for the figures
+            of the optional features.
         controller_time: log times of the controller-rate topics [s].
         desired_deviation: (n_c, 6) desired pose relative to the reference pose, reference
             frame: x, y, z [m], α, β, γ [rad] (`fcctl.experiment.metrics.pose_deviation`).
@@ -50,6 +55,7 @@ class StageLog:
     stage: str
     status: str
     path: Path
+    record: StageRecord
     controller_time: np.ndarray
     desired_deviation: np.ndarray
     delta: np.ndarray
@@ -165,32 +171,39 @@ def _read_stage_log(run_dir: Path, stage: str, entry: Any) -> StageLog:
     from fcctl.experiment.metrics import pose_deviation
 
     path, status = _log_directory(run_dir, stage, entry)
-    try:
-        t_ref, reference = read_topic(path, "/fcctl/reference_pose")
-        t_c, desired = read_topic(path, "/fcctl/desired_pose")
-        t_state, states = read_topic(path, "/fcctl/controller/state")
-        t_p, wrenches = read_topic(path, "/fcctl/contact/wrench")
-    except LogError as exc:
-        raise ConfigError.single(str(path), f"cannot read the stage log: {exc}") from None
-    if not (np.array_equal(t_ref, t_c) and np.array_equal(t_state, t_c)):
+    record = read_stage_log(path)
+    counts = (len(record.reference_pose), len(record.desired_pose), len(record.controller_time))
+    if len(set(counts)) > 1:
         raise ConfigError.single(
             str(path),
             "reference pose, desired pose and controller state are not logged at the same "
-            f"instants ({len(t_ref)}, {len(t_c)} and {len(t_state)} messages)",
+            f"instants ({counts[0]}, {counts[1]} and {counts[2]} messages)",
         )
-    deviation = pose_deviation(pose_rows(reference), pose_rows(desired))
     return StageLog(
         stage=stage,
         status=status,
         path=path,
-        controller_time=t_c / 1e9,
-        desired_deviation=deviation,
-        delta=np.array([m.delta for m in states], dtype=np.float64),
-        desired_force=np.array([m.desired_wrench_tcp.force.z for m in states], dtype=np.float64),
-        plant_time=t_p / 1e9,
-        contact_force=-np.array([m.wrench.force.z for m in wrenches], dtype=np.float64),
+        record=record,
+        controller_time=record.controller_time,
+        desired_deviation=pose_deviation(record.reference_pose, record.desired_pose),
+        delta=record.delta,
+        desired_force=record.desired_wrench_tcp[:, 2],
+        plant_time=record.plant_time,
+        contact_force=-record.contact_wrench_tcp[:, 2],
         simulated_time=_simulated_time(entry),
     )
+
+
+def read_stage_log(path: Path) -> StageRecord:
+    """The stage log (rosbag2 directory) at `path`, read once (`fcctl.logs.read_stage`).
+
+    Raises:
+        ConfigError: the log cannot be read (the message names it).
+    """
+    try:
+        return read_stage(Path(path))
+    except LogError as exc:
+        raise ConfigError.single(str(path), f"cannot read the stage log: {exc}") from None
 
 
 def _simulated_time(entry: Any) -> float | None:

@@ -1,7 +1,8 @@
 """§2 figures from stage logs alone: interface, tracking, impedance, force feed-forward.
 
-`read_signals(log_dir)` reads what a stage log has of them (the optional §2 topics are there
-only when the feature was configured); `time_series_figure` draws chosen signals over time,
+`stage_signals(record)` takes what a stage log read back (`fcctl.logs.read_stage`) has of
+them (the optional §2 groups are there only when the feature was configured), `read_signals`
+reads a log for it; `time_series_figure` draws chosen signals over time,
 one panel each and one line per curve (a stage of a run, or a variant of a comparison), and
 returns a matplotlib `Figure` on an Agg canvas, never shown.
 
@@ -23,16 +24,17 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from fcctl.errors import ConfigError
-from fcctl.logs import LogError, pose_rows, read_topic
+from fcctl.plots.run import read_stage_log
 from fcctl.plots.style import new_figure, paper_style
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
+
+    from fcctl.experiment.record import StageRecord
 
 #: Panel titles and y labels of each signal.
 SIGNALS = {
@@ -75,81 +77,48 @@ class StageSignals:
     segment_age: np.ndarray | None  # [s]
 
 
-def _optional(path: Path, topic: str) -> tuple[np.ndarray, list[Any]] | None:
-    try:
-        return read_topic(path, topic)
-    except LogError as exc:
-        if "no topic" in str(exc):
-            return None
-        raise
-
-
-def has_topic(path: Path, topic: str) -> bool:
-    """True if the stage log at `path` has `topic`."""
-    from rosbags.highlevel import AnyReader
-
-    try:
-        with AnyReader([Path(path)]) as reader:
-            return any(c.topic == topic for c in reader.connections)
-    except Exception:  # an unreadable log: the caller's reader says why
-        return False
-
-
 def read_signals(path: Path) -> StageSignals:
     """The §2 signals of the stage log (rosbag2 directory) at `path`.
 
     Raises:
         ConfigError: the log cannot be read.
     """
+    return stage_signals(read_stage_log(path))
+
+
+def stage_signals(record: StageRecord) -> StageSignals:
+    """The §2 signals of a stage log read back with `fcctl.logs.read_stage`."""
     from fcctl.experiment.metrics import pose_deviation
 
-    path = Path(path)
-    try:
-        t_c, reference = read_topic(path, "/fcctl/reference_pose")
-        _, desired = read_topic(path, "/fcctl/desired_pose")
-        _, actual = read_topic(path, "/fcctl/actual_pose")
-        _, states = read_topic(path, "/fcctl/controller/state")
-        t_p, wrenches = read_topic(path, "/fcctl/contact/wrench")
-        impedance = _optional(path, "/fcctl/impedance/state")
-        tracking = _optional(path, "/fcctl/object/tracking")
-        objects = _optional(path, "/fcctl/object/pose")
-        interface = _optional(path, "/fcctl/interface/state")
-    except LogError as exc:
-        raise ConfigError.single(str(path), f"cannot read the stage log: {exc}") from None
-    reference_rows, desired_rows = pose_rows(reference), pose_rows(desired)
-    modification = pose_deviation(reference_rows, desired_rows)[:, 2]
+    modification = pose_deviation(record.reference_pose, record.desired_pose)[:, 2]
     # x_a − x_d in the desired frame, along z; the desired frame is the reference's in contact.
-    pose_error = pose_deviation(desired_rows, pose_rows(actual))[:, 2]
-    if impedance is not None:
-        desired_force = np.array([m.nominal_wrench_tcp.force.z for m in impedance[1]])
-        explicit = np.array([m.explicit_modification[2] for m in impedance[1]])
+    pose_error = pose_deviation(record.desired_pose, record.actual_pose)[:, 2]
+    explicit: np.ndarray | None
+    if record.has("impedance"):
+        desired_force = record.nominal_wrench_tcp[:, 2]
+        explicit = record.explicit_modification[:, 2]
     else:
-        desired_force = np.array([m.desired_wrench_tcp.force.z for m in states])
+        desired_force = record.desired_wrench_tcp[:, 2]
         explicit = None
     tracking_error = None
-    if tracking is not None and objects is not None:
-        t_o, poses = objects
-        position = pose_rows(poses)[:, :3]
-        index = np.clip(np.searchsorted(t_o, tracking[0]), 0, len(t_o) - 1)
+    if record.has("tracking") and record.has("object"):
+        # the true displacement at the newest plant sample not before each controller instant
+        position = record.object_pose[:, :3]
+        index = np.clip(
+            np.searchsorted(record.plant_time, record.controller_time), 0, len(position) - 1
+        )
         true = position[index] - position[0]
-        estimate = np.array(
-            [
-                (m.estimated_displacement.x, m.estimated_displacement.y, m.estimated_displacement.z)
-                for m in tracking[1]
-            ]
-        ).reshape(-1, 3)
-        tracking_error = np.linalg.norm(estimate - true, axis=1)
-    segment_age = np.array([m.segment_age for m in interface[1]]) if interface is not None else None
+        tracking_error = np.linalg.norm(record.object_estimate - true, axis=1)
     return StageSignals(
-        controller_time=t_c / 1e9,
-        plant_time=t_p / 1e9,
-        force=-np.array([m.wrench.force.z for m in wrenches], dtype=np.float64),
+        controller_time=record.controller_time,
+        plant_time=record.plant_time,
+        force=-record.contact_wrench_tcp[:, 2],
         desired_force=desired_force,
         pose_error=pose_error,
         modification=modification,
         explicit_modification=explicit,
         tracking_error=tracking_error,
-        segment_age=segment_age,
+        segment_age=record.segment_age if record.has("interface") else None,
     )
 
 
@@ -224,24 +193,3 @@ def time_series_figure(
                     labels.append(label)
         figure.legend(handles, labels, loc="outside lower center", ncols=2, frameon=False)
     return figure
-
-
-def stage_log_of(run_dir: Path) -> Path:
-    """The single stage log of a run directory (as a comparison's runs have).
-
-    Raises:
-        ConfigError: no summary or no stage log.
-    """
-    import json
-
-    summary_path = run_dir / "summary.json"
-    try:
-        summary = json.loads(summary_path.read_text(encoding="utf-8"))
-        stage, entry = next(iter(summary["stages"].items()))
-    except (OSError, ValueError, KeyError, StopIteration) as exc:
-        raise ConfigError.single(str(summary_path), f"not a finished run: {exc}") from None
-    name = entry.get("log") or stage
-    path = run_dir / name
-    if not path.is_dir():
-        raise ConfigError.single(str(path), "the stage log is missing")
-    return path
