@@ -29,7 +29,7 @@ from pydantic import Field, model_validator
 from fcctl.config.models import Model
 from fcctl.sweep.spec import DottedPath
 
-#: The signals a time-series figure can show, one panel each (fcctl.plots.section2.SIGNALS).
+#: The signals a time-series figure can show, one panel each (fcctl.plots.time_series.SIGNALS).
 Signal = Literal["normal_force", "pose_error", "modification", "tracking", "interface"]
 
 

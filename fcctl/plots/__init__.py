@@ -61,7 +61,7 @@ def plot_run(run_dir: Path) -> list[Path]:
     form_fit, else ``NAME_x``/``NAME_beta``), and δ with the contact force
     (``fig09_10_delta_force``, ``fig11_12_delta_force``, else ``NAME_delta_force``); and
     for the §2 features a run used (their topics are in its logs) ``NAME_interface``,
-    ``NAME_tracking``, ``NAME_impedance``, ``NAME_feedforward`` (`SECTION2_FIGURES`); each
+    ``NAME_tracking``, ``NAME_impedance``, ``NAME_feedforward`` (`FEATURE_FIGURES`); each
     as .png and .pdf. Existing files of these names are replaced.
 
     Args:
@@ -82,15 +82,16 @@ def plot_run(run_dir: Path) -> list[Path]:
         (names.x, position_figure(run)),
         (names.beta, orientation_figure(run)),
         (names.delta_force, delta_force_figure(run)),
-        *_section2_figures(run),
+        *_feature_figures(run),
     ]
     for stem, figure in figures:
         written += save_figure(figure, run_dir / stem)
     return written
 
 
-#: §2 figures of a run: (file suffix, the record group that marks the feature, panels).
-SECTION2_FIGURES = (
+#: Figures of the §2 features a run used: (file suffix, the record group that marks the
+#: feature, panels of `fcctl.plots.time_series.SIGNALS`).
+FEATURE_FIGURES = (
     ("interface", "interface", ("interface", "normal_force")),
     ("tracking", "tracking", ("tracking", "normal_force", "modification")),
     ("impedance", "impedance", ("modification", "normal_force")),
@@ -98,14 +99,14 @@ SECTION2_FIGURES = (
 )
 
 
-def _section2_figures(run: RunLogs) -> list[tuple[str, Figure]]:
+def _feature_figures(run: RunLogs) -> list[tuple[str, Figure]]:
     """NAME_interface, NAME_tracking, NAME_impedance, NAME_feedforward: for each §2 feature
     that a stage log recorded, its signals over time, one line per stage."""
-    from fcctl.plots.section2 import stage_signals, time_series_figure
+    from fcctl.plots.time_series import stage_signals, time_series_figure
 
     present = [
         (kind, panels)
-        for kind, group, panels in SECTION2_FIGURES
+        for kind, group, panels in FEATURE_FIGURES
         if any(log.record.has(group) for log in run.stages)
     ]
     if not present:

@@ -20,8 +20,8 @@ import numpy as np
 
 from fcctl.plots.files import save_figure
 from fcctl.plots.run import read_run
-from fcctl.plots.section2 import COLORS, stage_signals, time_series_figure
 from fcctl.plots.style import new_figure, paper_style
+from fcctl.plots.time_series import COLORS, stage_signals, time_series_figure
 from fcctl.status import COMPLETE, FAILED
 
 if TYPE_CHECKING:

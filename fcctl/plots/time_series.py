@@ -1,10 +1,11 @@
-"""§2 figures from stage logs alone: interface, tracking, impedance, force feed-forward.
+"""Signals over time of the features of paper §2 — the interface, moving objects (tracking),
+impedance, force feed-forward — from stage logs alone.
 
-`stage_signals(record)` takes what a stage log read back (`fcctl.logs.read_stage`) has of
-them (the optional §2 groups are there only when the feature was configured), `read_signals`
-reads a log for it; `time_series_figure` draws chosen signals over time,
-one panel each and one line per curve (a stage of a run, or a variant of a comparison), and
-returns a matplotlib `Figure` on an Agg canvas, never shown.
+`stage_signals(record)` takes them from a stage log read back with `fcctl.logs.read_stage`
+(the optional groups are there only when the feature was configured; `read_signals(path)`
+reads the log first); `time_series_figure` draws chosen signals over time, one panel each and
+one line per curve (a stage of a run, or a variant of a comparison), and returns a
+matplotlib `Figure` on an Agg canvas, never shown.
 
 Signals (panel y axes):
 - normal_force: the force the robot exerts along tcp z, −f_z of /fcctl/contact/wrench [N],

@@ -1,4 +1,5 @@
-"""Issue 5, requirement 7: bad §2 input through the command line: exit 2, located messages."""
+"""Bad input to the §2 features (interface, moving objects, impedance, feed-forward, direct
+control) and to `fcctl compare` through the command line: exit 2, located messages."""
 
 from __future__ import annotations
 
@@ -96,7 +97,7 @@ PRESSING = str(CONFIGS / "section2" / "pressing.yaml")
         ),
     ],
 )
-def test_bad_section2_input_exits_2_with_a_located_message(args, message, tmp_path) -> None:
+def test_bad_feature_input_exits_2_with_a_located_message(args, message, tmp_path) -> None:
     out = tmp_path / "run"
     result = runner.invoke(app, ["simulate", *args, "--out", str(out)])
     assert result.exit_code == 2, result.output

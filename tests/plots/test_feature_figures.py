@@ -1,4 +1,5 @@
-"""§2 figures of a run directory: drawn from the logs when the run used the feature."""
+"""Figures of the interface, moving-object, impedance and feed-forward features of a run:
+drawn from the logs when the run used the feature (paper §2)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from fcctl.config import load_experiment
 from fcctl.experiment.run_dir import simulate
 from fcctl.logs import read_stage
 from fcctl.plots import plot_run
-from fcctl.plots.section2 import read_signals, time_series_figure
+from fcctl.plots.time_series import read_signals, time_series_figure
 from tests.conftest import CONFIGS
 
 
@@ -49,6 +50,6 @@ def test_the_segment_age_and_pose_error_curves_are_the_logged_ones(lossy_run: Pa
     np.testing.assert_allclose(pose.get_ydata(), expected)
 
 
-def test_a_paper_run_gets_no_section2_figure(point_surface_run: Path) -> None:
+def test_a_paper_run_gets_no_feature_figure(point_surface_run: Path) -> None:
     names = [p.name for p in plot_run(point_surface_run)]
     assert len(names) == 6  # Fig. 9, 10 and δ/force, PNG and PDF
