@@ -329,7 +329,7 @@ def compare(
     spec: Annotated[
         Path,
         typer.Argument(
-            help="Comparison spec (YAML), e.g. configs/section2/compare_interface_period.yaml."
+            help="Comparison spec (YAML), e.g. configs/comparisons/interface_period.yaml."
         ),
     ],
     out: Annotated[Path, typer.Option("--out", "-o", help="Comparison directory.")],

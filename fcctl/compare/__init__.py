@@ -1,6 +1,6 @@
 """Comparisons: named variants of an experiment, over one swept axis, with a verdict table.
 
-    comparison = load_comparison("configs/section2/compare_interface_period.yaml")
+    comparison = load_comparison("configs/comparisons/interface_period.yaml")
     result = run_comparison(comparison, Path("runs/t0"), workers=2)
     plot_comparison(Path("runs/t0"))                   # figures: fcctl.plots.comparison
 

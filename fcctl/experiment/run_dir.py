@@ -1,4 +1,4 @@
-"""A run: one or more stages of an experiment into a run directory (DESIGN.md §5).
+"""A run: one or more stages of an experiment into a run directory (docs/design.md §5).
 
     DIR/config.yaml      fully resolved config (every default written out)
     DIR/summary.json     status and per-stage metrics, rewritten after every stage
