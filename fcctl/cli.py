@@ -56,6 +56,17 @@ SetOption = Annotated[
         metavar="PATH=VALUE",
     ),
 ]
+#: --workers of the commands that run many runs (sweep, compare).
+WorkersOption = Annotated[
+    int | None, typer.Option(min=1, help="Local worker processes; default: all cores.")
+]
+#: --overwrite of the commands that write a directory (simulate, sweep, compare).
+OverwriteOption = Annotated[
+    bool,
+    typer.Option(
+        "--overwrite", help="Replace the contents of an existing --out (a sweep starts again)."
+    ),
+]
 
 
 def _fail(code: int, message: str) -> NoReturn:
@@ -138,9 +149,7 @@ def simulate(
             "directory; default: the config's controller.stage."
         ),
     ] = None,
-    overwrite: Annotated[
-        bool, typer.Option("--overwrite", help="Replace the contents of an existing --out.")
-    ] = False,
+    overwrite: OverwriteOption = False,
     plot: Annotated[
         bool,
         typer.Option(
@@ -256,10 +265,7 @@ def sweep(
             "only runs not yet recorded are done.",
         ),
     ],
-    workers: Annotated[
-        int | None,
-        typer.Option(min=1, help="Local worker processes; default: all cores."),
-    ] = None,
+    workers: WorkersOption = None,
     scheduler: Annotated[
         str | None,
         typer.Option(
@@ -270,9 +276,7 @@ def sweep(
     retry_failed: Annotated[
         bool, typer.Option("--retry-failed", help="Run the runs recorded as failed again.")
     ] = False,
-    overwrite: Annotated[
-        bool, typer.Option("--overwrite", help="Empty --out first (start the sweep again).")
-    ] = False,
+    overwrite: OverwriteOption = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
     """Run a parameter study: every run of a sweep spec, results in DIR/results.csv and .parquet.
@@ -333,13 +337,9 @@ def compare(
         ),
     ],
     out: Annotated[Path, typer.Option("--out", "-o", help="Comparison directory.")],
-    workers: Annotated[
-        int | None, typer.Option(min=1, help="Local worker processes; default: all cores.")
-    ] = None,
+    workers: WorkersOption = None,
     set_: SetOption = None,
-    overwrite: Annotated[
-        bool, typer.Option("--overwrite", help="Replace the contents of an existing --out.")
-    ] = False,
+    overwrite: OverwriteOption = False,
     plot: Annotated[
         bool, typer.Option("--plot", help="Write the figures too, as `fcctl plot DIR` does.")
     ] = False,
