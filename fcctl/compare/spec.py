@@ -27,7 +27,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, model_validator
 
 from fcctl.config.models import Model
-from fcctl.sweep.spec import DottedPath
+from fcctl.sweep.spec import DottedPath, MetricNames, require_not_fixed, require_unique
 
 #: The signals a time-series figure can show, one panel each (fcctl.plots.time_series.SIGNALS).
 Signal = Literal["normal_force", "pose_error", "modification", "tracking", "interface"]
@@ -68,7 +68,7 @@ class ContrastSpec(Model):
     name: Annotated[str, Field(min_length=1)]
     a: str
     b: str
-    metrics: Annotated[list[str], Field(min_length=1)] | None = Field(
+    metrics: MetricNames | None = Field(
         None, description="the metrics compared; default: all of the spec's"
     )
 
@@ -105,7 +105,7 @@ class CompareSpec(Model):
     overrides: dict[DottedPath, Any] = Field(default_factory=dict)
     variants: Annotated[list[VariantSpec], Field(min_length=1)]
     axis: AxisSpec | None = None
-    metrics: Annotated[list[str], Field(min_length=1)]
+    metrics: MetricNames
     contrasts: list[ContrastSpec] = Field(default_factory=list)
     keep: Literal["metrics", "runs"] = "runs"
     figures: FiguresSpec = FiguresSpec()
@@ -113,9 +113,7 @@ class CompareSpec(Model):
     @model_validator(mode="after")
     def _consistent(self) -> CompareSpec:
         names = [v.name for v in self.variants]
-        for name in names:
-            if names.count(name) > 1:
-                raise ValueError(f"variant name {name!r} appears more than once")
+        require_unique(names, "variant name")
         for contrast in self.contrasts:
             for side in (contrast.a, contrast.b):
                 if side not in names:
@@ -130,15 +128,10 @@ class CompareSpec(Model):
                     raise ValueError(
                         f"contrast {contrast.name!r}: metric {metric!r} is not in metrics"
                     )
-        if len(set(self.metrics)) != len(self.metrics):
-            raise ValueError("a metric is listed twice")
+        require_unique(self.metrics, "metric")
         if self.axis is not None:
-            path = self.axis.path
-            if path in self.overrides or any(path in v.overrides for v in self.variants):
-                raise ValueError(f"axis path {path} is also fixed in overrides")
-            texts = [repr(v) for v in self.axis.values]
-            if len(set(texts)) != len(texts):
-                raise ValueError("an axis value is listed twice")
+            require_not_fixed(self.axis.path, self.overrides, *(v.overrides for v in self.variants))
+            require_unique(self.axis.values, "axis value")
         for variant in self.figures.time_series_variants or ():
             if variant not in names:
                 raise ValueError(f"figures.time_series_variants: no variant named {variant!r}")

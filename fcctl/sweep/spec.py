@@ -22,6 +22,7 @@ A spec is YAML, loaded with fcctl's located loader and validated by the pydantic
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Mapping
 from typing import Annotated, Any, Literal
 
 import numpy as np
@@ -37,6 +38,29 @@ DottedPath = Annotated[
     ),
 ]
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+#: The metrics a study collects (names of `fcctl.sweep.points.available_metrics`).
+MetricNames = Annotated[list[str], Field(min_length=1)]
+
+
+def require_unique(values: Iterable[Any], what: str) -> None:
+    """Raise ValueError naming the first of `values` listed a second time.
+
+    Values are compared by their repr, so that lists (a whole tcp_offset) count too and 1 and
+    1.0 stay apart as the YAML wrote them.
+    """
+    seen: set[str] = set()
+    for value in values:
+        key = repr(value)
+        if key in seen:
+            raise ValueError(f"{what} {value!r} appears more than once")
+        seen.add(key)
+
+
+def require_not_fixed(path: str, *overrides: Mapping[str, Any]) -> None:
+    """Raise ValueError if the swept `path` is also fixed in one of the `overrides`."""
+    if any(path in fixed for fixed in overrides):
+        raise ValueError(f"axis path {path} is also fixed in overrides")
+
 
 #: Significant digits kept of generated values: linspace/arange round-off (0.30000000000000004)
 #: would otherwise show up in tables, ids and plot labels.
@@ -167,7 +191,7 @@ class SweepSpec(Model):
         | Annotated[list[Annotated[int, Field(ge=0)]], Field(min_length=1)]
         | None
     ) = Field(None, description="count N (seeds 0..N-1) or a list; null: the config's seed")
-    metrics: Annotated[list[str], Field(min_length=1)]
+    metrics: MetricNames
     keep: Literal["metrics", "runs"] = Field(
         "metrics", description="metrics: the table only; runs: also a run directory per run"
     )
@@ -185,19 +209,13 @@ class SweepSpec(Model):
 
     @model_validator(mode="after")
     def _consistent(self) -> SweepSpec:
-        paths = [a.path for a in self.axes]
-        for path in paths:
-            if paths.count(path) > 1:
-                raise ValueError(f"axis path {path} appears more than once")
-            if path in self.overrides:
-                raise ValueError(f"axis path {path} is also fixed in overrides")
+        require_unique((a.path for a in self.axes), "axis path")
+        for axis in self.axes:
+            require_not_fixed(axis.path, self.overrides)
         if self.combine == "zip" and len({len(a.points()) for a in self.axes}) > 1:
             sizes = ", ".join(f"{a.path}: {len(a.points())}" for a in self.axes)
             raise ValueError(f"zip needs axes of equal length ({sizes})")
-        if len(set(self.metrics)) != len(self.metrics):
-            raise ValueError("a metric is listed twice")
-        if self.stages is not None and len(set(self.stages)) != len(self.stages):
-            raise ValueError("a stage is listed twice")
-        if isinstance(self.seeds, list) and len(set(self.seeds)) != len(self.seeds):
-            raise ValueError("a seed is listed twice")
+        require_unique(self.metrics, "metric")
+        require_unique(self.stages or (), "stage")
+        require_unique(self.seeds if isinstance(self.seeds, list) else (), "seed")
         return self
