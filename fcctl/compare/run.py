@@ -26,19 +26,20 @@ from ruamel.yaml import YAMLError
 
 from fcctl.compare.spec import CompareSpec
 from fcctl.config import load_experiment
-from fcctl.config.loader import (
-    DEFAULT_EXPERIMENT,
-    YamlDocument,
-    dump_yaml,
-    read_yaml,
-    shipped_configs,
-    validate,
-)
+from fcctl.config.loader import dump_yaml, read_yaml, validate
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError, Problem
 from fcctl.files import slug, write_atomic
 from fcctl.status import COMPLETE, FAILED, INTERRUPTED, PENDING
-from fcctl.sweep.points import available_metrics, flow, plain, read_resolved, run_id
+from fcctl.sweep.points import (
+    config_file,
+    flow,
+    located_overrides,
+    metric_problems,
+    plain,
+    read_resolved,
+    run_id,
+)
 from fcctl.sweep.results import write_csv
 from fcctl.sweep.worker import RunOutcome, RunTask, StopCheck
 
@@ -88,51 +89,24 @@ def load_comparison(path: str | Path, overrides: tuple[str, ...] = ()) -> Compar
     """
     doc = read_yaml(path)
     spec = validate(doc, CompareSpec)
-    known = available_metrics()
-    problems = [
-        Problem(doc.locate(("metrics", i))[0], f"metrics.{i}", f"unknown metric {name!r}")
-        for i, name in enumerate(spec.metrics)
-        if name not in known
-    ]
-    if spec.figures.tradeoff is not None:
-        problems += [
-            Problem(
-                doc.locate(("figures", "tradeoff", i))[0],
-                f"figures.tradeoff.{i}",
-                f"unknown metric {name!r}",
-            )
-            for i, name in enumerate(spec.figures.tradeoff)
-            if name not in known
-        ]
+    problems = metric_problems(doc, spec.metrics, ("metrics",))
+    problems += metric_problems(doc, spec.figures.tradeoff or (), ("figures", "tradeoff"))
     if problems:
-        names = ", ".join(sorted(known))
-        raise ConfigError(
-            [Problem(p.location, p.path, f"{p.message}; known: {names}") for p in problems]
-        )
+        raise ConfigError(problems)
 
-    base = _config_path(doc, spec.base, ("base",))
-    fixed = [f"{k}={flow(plain(v))}" for k, v in spec.overrides.items()]
-    located = {
-        f"--set {text}": doc.locate(("overrides", key), at_key=True)[0]
-        for key, text in zip(spec.overrides, fixed, strict=True)
-    }
+    base = config_file(doc, spec.base, ("base",))
+    fixed, located = located_overrides(doc, spec.overrides, ("overrides",))
     values = spec.axis.values if spec.axis is not None else [None]
     runs: list[CompareRun] = []
     problems = []
     for i, variant in enumerate(spec.variants):
         config_path = (
-            _config_path(doc, variant.config, ("variants", i, "config"))
+            config_file(doc, variant.config, ("variants", i, "config"))
             if variant.config is not None
             else base
         )
-        own = [f"{k}={flow(plain(v))}" for k, v in variant.overrides.items()]
-        at = dict(located)
-        at.update(
-            {
-                f"--set {text}": doc.locate(("variants", i, "overrides", key), at_key=True)[0]
-                for key, text in zip(variant.overrides, own, strict=True)
-            }
-        )
+        own, own_at = located_overrides(doc, variant.overrides, ("variants", i, "overrides"))
+        at = {**located, **own_at}
         axis_path = spec.axis.path if spec.axis is not None else ""
         for j, value in enumerate(values):
             point = []
@@ -161,18 +135,6 @@ def load_comparison(path: str | Path, overrides: tuple[str, ...] = ()) -> Compar
     resolved["base"] = str(base)
     resolved["set"] = list(overrides)
     return Comparison(spec, str(path), tuple(runs), resolved)
-
-
-def _config_path(doc: YamlDocument, value: str | None, key: tuple[str | int, ...]) -> Path:
-    if value is None:
-        return shipped_configs() / DEFAULT_EXPERIMENT
-    candidate = Path(value).expanduser()
-    if not candidate.is_absolute():
-        candidate = doc.directory / candidate
-    if not candidate.is_file():
-        location, dotted = doc.locate(key)
-        raise ConfigError([Problem(location, dotted, f"file not found: {candidate}")])
-    return candidate.resolve()
 
 
 @dataclass(frozen=True)

@@ -117,18 +117,16 @@ def load_sweep(path: str | Path, overrides: Sequence[str] = ()) -> Sweep:
 def _load_sweep(path: str | Path, overrides: Sequence[str]) -> Sweep:
     doc = read_yaml(path)
     spec = validate(doc, SweepSpec)
-    base_path = _base_path(doc, spec)
-    fixed = [f"{key}={flow(plain(value))}" for key, value in spec.overrides.items()]
-    fixed_at = {
-        f"--set {text}": doc.locate(("overrides", key), at_key=True)[0]
-        for key, text in zip(spec.overrides, fixed, strict=True)
-    }
+    base_path = config_file(doc, spec.base, ("base",))
+    fixed, fixed_at = located_overrides(doc, spec.overrides, ("overrides",))
     all_fixed = [*fixed, *overrides]
     try:
         base = load_experiment(base_path, all_fixed)
     except ConfigError as exc:
         raise ConfigError([_relocate(p, fixed_at, {}) for p in exc.problems]) from None
-    _check_metrics(doc, spec)
+    unknown = metric_problems(doc, spec.metrics, ("metrics",))
+    if unknown:
+        raise ConfigError(unknown)
 
     path_problems = [
         Problem(doc.locate(("axes", i, "path"))[0], axis.path, message)
@@ -232,16 +230,35 @@ def _section(annotation: Any) -> Any:
     return None
 
 
-def _base_path(doc: YamlDocument, spec: SweepSpec) -> Path:
-    if spec.base is None:
+def config_file(doc: YamlDocument, value: str | None, key: tuple[str | int, ...]) -> Path:
+    """The experiment config a spec names at `key` (relative to the spec), or the shipped
+    default for None.
+
+    Raises:
+        ConfigError: no such file, located at `key` in the spec.
+    """
+    if value is None:
         return shipped_configs() / DEFAULT_EXPERIMENT
-    candidate = Path(spec.base).expanduser()
+    candidate = Path(value).expanduser()
     if not candidate.is_absolute():
         candidate = doc.directory / candidate
     if not candidate.is_file():
-        location, dotted = doc.locate(("base",))
+        location, dotted = doc.locate(key)
         raise ConfigError([Problem(location, dotted, f"file not found: {candidate}")])
     return candidate.resolve()
+
+
+def located_overrides(
+    doc: YamlDocument, overrides: dict[str, Any], key: tuple[str | int, ...]
+) -> tuple[list[str], dict[str, Location]]:
+    """A spec's overrides (the mapping at `key`) as `path=value` texts for `load_experiment`,
+    and where each stands in the spec, by the source name a problem in it gets."""
+    texts = [f"{path}={flow(plain(value))}" for path, value in overrides.items()]
+    at = {
+        f"--set {text}": doc.locate((*key, path), at_key=True)[0]
+        for path, text in zip(overrides, texts, strict=True)
+    }
+    return texts, at
 
 
 def _parse_override(text: str) -> tuple[str, Any]:
@@ -276,12 +293,16 @@ def _relocate(problem: Problem, at: dict[str, Location], point: dict[str, Any]) 
     return problem
 
 
-def _check_metrics(doc: YamlDocument, spec: SweepSpec) -> None:
+def metric_problems(
+    doc: YamlDocument, names: Sequence[str], key: tuple[str | int, ...]
+) -> list[Problem]:
+    """A located problem for each of `names` (the list at `key` in a spec) that no stage's
+    summary has (`available_metrics`)."""
     known = available_metrics()
     problems = []
-    for i, name in enumerate(spec.metrics):
+    for i, name in enumerate(names):
         if name not in known:
-            location, dotted = doc.locate(("metrics", i))
+            location, dotted = doc.locate((*key, i))
             problems.append(
                 Problem(
                     location,
@@ -289,8 +310,7 @@ def _check_metrics(doc: YamlDocument, spec: SweepSpec) -> None:
                     f"unknown metric {name!r}; a stage's summary has: {', '.join(sorted(known))}",
                 )
             )
-    if problems:
-        raise ConfigError(problems)
+    return problems
 
 
 def flatten(metrics: dict[str, Any], prefix: str = "") -> dict[str, Any]:
