@@ -28,7 +28,6 @@ SENSOR_FILE = "sensor.yaml"
 AXIS_NAMES = ("x", "y", "z", "alpha", "beta", "gamma")
 
 __all__ = [
-    "FIGURE_FILE",
     "SENSOR_FILE",
     "SPEC_KEYS",
     "DesignResultFile",
