@@ -14,6 +14,7 @@ from fcctl.logs import read_stage
 from fcctl.plots import plot_run
 from fcctl.plots.time_series import read_signals, time_series_figure
 from tests.conftest import CONFIGS
+from tests.plots.conftest import copy_run
 
 
 @pytest.fixture(scope="module")
@@ -50,6 +51,7 @@ def test_the_segment_age_and_pose_error_curves_are_the_logged_ones(lossy_run: Pa
     np.testing.assert_allclose(pose.get_ydata(), expected)
 
 
-def test_a_paper_run_gets_no_feature_figure(point_surface_run: Path) -> None:
-    names = [p.name for p in plot_run(point_surface_run)]
+def test_a_paper_run_gets_no_feature_figure(point_surface_run: Path, tmp_path: Path) -> None:
+    # a copy: the session's run is shared, and other tests count the figures in it
+    names = [p.name for p in plot_run(copy_run(point_surface_run, tmp_path / "run"))]
     assert len(names) == 6  # Fig. 9, 10 and δ/force, PNG and PDF
