@@ -22,21 +22,26 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ruamel.yaml import YAMLError
+
 from fcctl.compare.spec import CompareSpec
 from fcctl.config import load_experiment
-from fcctl.config.loader import (
-    DEFAULT_EXPERIMENT,
-    YamlDocument,
-    dump_yaml,
-    read_yaml,
-    shipped_configs,
-    validate,
-)
+from fcctl.config.loader import dump_yaml, read_yaml, validate
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError, Problem
-from fcctl.sweep.points import available_metrics, flow, plain, run_id
-from fcctl.sweep.results import write_atomic, write_csv
-from fcctl.sweep.worker import COMPLETE, FAILED, RunOutcome, RunTask, StopCheck
+from fcctl.files import slug, write_atomic
+from fcctl.status import COMPLETE, FAILED, INTERRUPTED, PENDING
+from fcctl.sweep.points import (
+    config_file,
+    flow,
+    located_overrides,
+    metric_problems,
+    plain,
+    read_resolved,
+    run_id,
+)
+from fcctl.sweep.results import write_csv
+from fcctl.sweep.worker import RunOutcome, RunTask, StopCheck
 
 SPEC_FILE = "compare.yaml"
 SUMMARY_FILE = "summary.json"
@@ -72,10 +77,6 @@ class Comparison:
         return dump_yaml(self.resolved)
 
 
-def _slug(text: str) -> str:
-    return "".join(c if c.isalnum() or c in "._-" else "_" for c in text).strip("_")
-
-
 def load_comparison(path: str | Path, overrides: tuple[str, ...] = ()) -> Comparison:
     """Load a comparison spec and build and validate the config of every run.
 
@@ -88,51 +89,24 @@ def load_comparison(path: str | Path, overrides: tuple[str, ...] = ()) -> Compar
     """
     doc = read_yaml(path)
     spec = validate(doc, CompareSpec)
-    known = available_metrics()
-    problems = [
-        Problem(doc.locate(("metrics", i))[0], f"metrics.{i}", f"unknown metric {name!r}")
-        for i, name in enumerate(spec.metrics)
-        if name not in known
-    ]
-    if spec.figures.tradeoff is not None:
-        problems += [
-            Problem(
-                doc.locate(("figures", "tradeoff", i))[0],
-                f"figures.tradeoff.{i}",
-                f"unknown metric {name!r}",
-            )
-            for i, name in enumerate(spec.figures.tradeoff)
-            if name not in known
-        ]
+    problems = metric_problems(doc, spec.metrics, ("metrics",))
+    problems += metric_problems(doc, spec.figures.tradeoff or (), ("figures", "tradeoff"))
     if problems:
-        names = ", ".join(sorted(known))
-        raise ConfigError(
-            [Problem(p.location, p.path, f"{p.message}; known: {names}") for p in problems]
-        )
+        raise ConfigError(problems)
 
-    base = _config_path(doc, spec.base, ("base",))
-    fixed = [f"{k}={flow(plain(v))}" for k, v in spec.overrides.items()]
-    located = {
-        f"--set {text}": doc.locate(("overrides", key), at_key=True)[0]
-        for key, text in zip(spec.overrides, fixed, strict=True)
-    }
+    base = config_file(doc, spec.base, ("base",))
+    fixed, located = located_overrides(doc, spec.overrides, ("overrides",))
     values = spec.axis.values if spec.axis is not None else [None]
     runs: list[CompareRun] = []
     problems = []
     for i, variant in enumerate(spec.variants):
         config_path = (
-            _config_path(doc, variant.config, ("variants", i, "config"))
+            config_file(doc, variant.config, ("variants", i, "config"))
             if variant.config is not None
             else base
         )
-        own = [f"{k}={flow(plain(v))}" for k, v in variant.overrides.items()]
-        at = dict(located)
-        at.update(
-            {
-                f"--set {text}": doc.locate(("variants", i, "overrides", key), at_key=True)[0]
-                for key, text in zip(variant.overrides, own, strict=True)
-            }
-        )
+        own, own_at = located_overrides(doc, variant.overrides, ("variants", i, "overrides"))
+        at = {**located, **own_at}
         axis_path = spec.axis.path if spec.axis is not None else ""
         for j, value in enumerate(values):
             point = []
@@ -151,28 +125,16 @@ def load_comparison(path: str | Path, overrides: tuple[str, ...] = ()) -> Compar
                     if str(moved) not in {str(p) for p in problems}:
                         problems.append(moved)
                 continue
-            suffix = "" if spec.axis is None else f"-{_slug(flow(plain(value)))}"
-            slug = f"{len(runs):03d}-{_slug(variant.name)}{suffix}"
+            suffix = "" if spec.axis is None else f"-{slug(flow(plain(value)))}"
+            name = f"{len(runs):03d}-{slug(variant.name)}{suffix}"
             rid = run_id(((axis_path, plain(value)),) if point else (), 0, variant.name)
-            runs.append(CompareRun(len(runs), rid, variant.name, plain(value), slug, config))
+            runs.append(CompareRun(len(runs), rid, variant.name, plain(value), name, config))
     if problems:
         raise ConfigError(problems[:20])
     resolved = plain(spec.model_dump(mode="json"))
     resolved["base"] = str(base)
     resolved["set"] = list(overrides)
     return Comparison(spec, str(path), tuple(runs), resolved)
-
-
-def _config_path(doc: YamlDocument, value: str | None, key: tuple[str | int, ...]) -> Path:
-    if value is None:
-        return shipped_configs() / DEFAULT_EXPERIMENT
-    candidate = Path(value).expanduser()
-    if not candidate.is_absolute():
-        candidate = doc.directory / candidate
-    if not candidate.is_file():
-        location, dotted = doc.locate(key)
-        raise ConfigError([Problem(location, dotted, f"file not found: {candidate}")])
-    return candidate.resolve()
 
 
 @dataclass(frozen=True)
@@ -258,13 +220,13 @@ def comparison_summary(
                 "variant": run.variant,
                 "value": run.value,
                 "run": f"{RUNS_DIR}/{run.slug}" if spec.keep == "runs" else None,
-                "status": outcome.status if outcome is not None else "pending",
+                "status": outcome.status if outcome is not None else PENDING,
                 "error": outcome.error if outcome is not None else None,
                 "metrics": ({k: _finite(v) for k, v in outcome.metrics.items()} if outcome else {}),
             }
         )
     complete = all(r["status"] == COMPLETE for r in results)
-    status = "interrupted" if stopped else "complete" if complete else "failed"
+    status = INTERRUPTED if stopped else COMPLETE if complete else FAILED
     columns = ["variant", *([spec.axis.path] if spec.axis else []), "status", *spec.metrics]
     rows = [
         [
@@ -349,6 +311,26 @@ def _better(a: float | None, b: float | None) -> str | None:
     return "a" if abs(a) < abs(b) else "b"
 
 
+def plot_comparison(directory: Path) -> list[Path]:
+    """Write the figures of a comparison directory (`fcctl.plots.comparison`).
+
+    Returns:
+        The files, PNG before PDF for each figure.
+
+    Raises:
+        ConfigError: not a finished comparison, or a run's log is missing or unreadable.
+    """
+    from fcctl.plots.comparison import write_comparison_figures
+
+    directory = Path(directory)
+    try:
+        summary = json.loads((directory / SUMMARY_FILE).read_text(encoding="utf-8"))
+        spec = read_resolved(directory / SPEC_FILE)
+    except (OSError, ValueError, YAMLError) as exc:
+        raise ConfigError.single(str(directory), f"not a finished comparison: {exc}") from None
+    return write_comparison_figures(directory, summary, spec)
+
+
 def is_comparison_directory(path: Path) -> bool:
     """True if `path` holds a comparison (its compare.yaml)."""
     return (Path(path) / SPEC_FILE).is_file()
@@ -393,6 +375,7 @@ __all__ = [
     "contrast",
     "is_comparison_directory",
     "load_comparison",
+    "plot_comparison",
     "run_comparison",
     "table_text",
 ]

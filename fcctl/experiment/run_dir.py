@@ -1,4 +1,4 @@
-"""A run: one or more stages of an experiment into a run directory (DESIGN.md §5).
+"""A run: one or more stages of an experiment into a run directory (docs/design.md §5).
 
     DIR/config.yaml      fully resolved config (every default written out)
     DIR/summary.json     status and per-stage metrics, rewritten after every stage
@@ -12,7 +12,6 @@ complete; its `status` is "complete" only when every stage completed.
 from __future__ import annotations
 
 import json
-import os
 import shutil
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -26,9 +25,10 @@ from fcctl.config import LoadedExperiment, resolved_yaml
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError, RunInterrupted, SimulationError
 from fcctl.experiment.metrics import stage_metrics
-from fcctl.experiment.record import COMPLETE
 from fcctl.experiment.runner import StageOutcome, StopCheck, run_stage
+from fcctl.files import write_atomic
 from fcctl.spatial import se3_from_config
+from fcctl.status import COMPLETE, RUNNING
 
 SUMMARY = "summary.json"
 CONFIG = "config.yaml"
@@ -143,9 +143,7 @@ def prepare_directory(out: Path, overwrite: bool) -> bool:
 
 def write_json(path: Path, data: dict[str, Any]) -> None:
     """Write JSON atomically (temporary file + rename): readers never see half a file."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
+    write_atomic(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
 def simulate(
@@ -176,7 +174,7 @@ def simulate(
         "source": loaded.source,
         "config": CONFIG,
         "seed": config.seed,
-        "status": "running",
+        "status": RUNNING,
         "stages": {},
     }
     result = RunResult(out, summary)

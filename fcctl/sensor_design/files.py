@@ -24,12 +24,10 @@ from fcctl.config.sensor_design_model import SensorDesign
 from fcctl.errors import ConfigError
 
 SENSOR_FILE = "sensor.yaml"
-FIGURE_FILE = "layout.png"
 
 AXIS_NAMES = ("x", "y", "z", "alpha", "beta", "gamma")
 
 __all__ = [
-    "FIGURE_FILE",
     "SENSOR_FILE",
     "SPEC_KEYS",
     "DesignResultFile",
@@ -62,13 +60,11 @@ class WrittenDesign:
         design: the computed sensor.
         table: the human-readable summary (plain text, one line per row).
         sensor_file: path of `sensor.yaml`.
-        figure_file: path of the layout figure (PNG).
     """
 
     design: SensorDesign
     table: str
     sensor_file: Path
-    figure_file: Path
 
 
 def design_from_file(path: str | Path) -> SensorDesign:
@@ -124,7 +120,9 @@ def _sensor_file_data(design: SensorDesign) -> dict[str, Any]:
 
 
 def write_sensor_design(spec_path: str | Path, out_dir: str | Path) -> WrittenDesign:
-    """Compute a design spec and write `sensor.yaml` and the layout figure into `out_dir`.
+    """Compute a design spec and write `sensor.yaml` into `out_dir`.
+
+    Its layout figure is `fcctl.plots.sensor.write_layout_figure(written.design, out_dir)`.
 
     Args:
         spec_path: design spec (YAML).
@@ -133,20 +131,18 @@ def write_sensor_design(spec_path: str | Path, out_dir: str | Path) -> WrittenDe
     Raises:
         ConfigError: bad spec (located) or an output directory that cannot be written.
     """
-    from fcctl.sensor_design.figure import layout_figure
     from fcctl.sensor_design.report import design_table
 
     design = design_from_file(spec_path)
     out = Path(out_dir)
-    sensor_file, figure_file = out / SENSOR_FILE, out / FIGURE_FILE
+    sensor_file = out / SENSOR_FILE
     text = sensor_file_text(design, str(Path(spec_path).resolve()))
     try:
         out.mkdir(parents=True, exist_ok=True)
         sensor_file.write_text(text, encoding="utf-8")
-        layout_figure(design).savefig(figure_file, dpi=120)
     except OSError as exc:
         raise ConfigError.single(str(out), f"cannot write the design: {exc}") from None
-    return WrittenDesign(design, design_table(design), sensor_file, figure_file)
+    return WrittenDesign(design, design_table(design), sensor_file)
 
 
 def _floats(array: np.ndarray) -> Any:

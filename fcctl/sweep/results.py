@@ -7,6 +7,7 @@
     DIR/results.csv         one row per run: index, run_id, swept values, seed, stage, status,
     DIR/results.parquet     error, metrics, wall_s, worker; rebuilt from points/
     DIR/summary.json        counts: runs, complete, failed, pending
+    DIR/figures/            `fcctl plot DIR` (`plot_sweep`): each metric against the axes
 
 A record is written to a temporary file, flushed to disk and renamed over its final name, so a
 sweep killed at any moment leaves only whole records; the runs in flight are simply not there.
@@ -16,10 +17,11 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
+
+from fcctl.files import replacing, write_atomic
 
 SPEC_FILE = "sweep.yaml"
 BASE_FILE = "base.yaml"
@@ -28,21 +30,12 @@ RUNS_DIR = "runs"
 CSV_FILE = "results.csv"
 PARQUET_FILE = "results.parquet"
 SUMMARY_FILE = "summary.json"
+FIGURES_DIR = "figures"
 
 
 def is_sweep_directory(directory: Path) -> bool:
     """True if `directory` holds a sweep (its `sweep.yaml`)."""
     return (directory / SPEC_FILE).is_file()
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write text so that readers (and a later resume) see the whole file or none of it."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "w", encoding="utf-8") as stream:
-        stream.write(text)
-        stream.flush()
-        os.fsync(stream.fileno())
-    os.replace(tmp, path)
 
 
 def write_record(directory: Path, record: dict[str, Any]) -> Path:
@@ -117,13 +110,11 @@ def _csv_cell(value: Any) -> str:
 
 
 def write_csv(path: Path, columns: Sequence[str], rows: Sequence[dict[str, Any]]) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w", encoding="utf-8", newline="") as stream:
+    with replacing(path) as tmp, open(tmp, "w", encoding="utf-8", newline="") as stream:
         writer = csv.writer(stream)
         writer.writerow(columns)
         for row in rows:
             writer.writerow([_csv_cell(row[c]) for c in columns])
-    os.replace(tmp, path)
 
 
 def write_parquet(path: Path, columns: Sequence[str], rows: Sequence[dict[str, Any]]) -> None:
@@ -148,6 +139,27 @@ def write_parquet(path: Path, columns: Sequence[str], rows: Sequence[dict[str, A
             arrays[name] = pa.array(
                 [None if v is None else json.dumps(v) for v in values], type=pa.string()
             )
-    tmp = path.with_name(f".{path.name}.tmp")
-    pq.write_table(pa.table(arrays), tmp)
-    os.replace(tmp, path)
+    with replacing(path) as tmp:
+        pq.write_table(pa.table(arrays), tmp)
+
+
+def plot_sweep(directory: Path) -> list[Path]:
+    """Draw the figures of a sweep directory into DIR/figures/ (`fcctl.plots.sweep`).
+
+    Returns:
+        The PNG and PDF paths written.
+
+    Raises:
+        PlotError: not a sweep directory, no run recorded, or not one or two swept axes.
+    """
+    from fcctl.plots.sweep import PlotError, write_sweep_figures
+    from fcctl.sweep.points import read_resolved
+
+    directory = Path(directory)
+    spec_file = directory / SPEC_FILE
+    if not spec_file.is_file():
+        raise PlotError(f"{directory}: not a sweep directory (no {SPEC_FILE})")
+    records = list(read_records(directory).values())
+    if not records:
+        raise PlotError(f"{directory}: no run recorded yet")
+    return write_sweep_figures(read_resolved(spec_file), records, directory / FIGURES_DIR)

@@ -1,10 +1,14 @@
-"""Figures of a sweep directory: each metric against the swept axis or axes.
+"""Figures of a sweep: each metric against the swept axis or axes, from its records.
 
 One swept axis: a panel per metric, for each stage a line of the mean over seeds with a band
 from the smallest to the largest seed's value. Two swept axes: per metric, a heat map of the
 mean over seeds for each stage, one colour scale for all stages. Failed runs are left out (a
-point where every seed failed is a gap, counted in the title). matplotlib (Agg) is imported
-here, never `show()`n.
+point where every seed failed is a gap, counted in the title). matplotlib on an Agg canvas,
+never shown (no pyplot state).
+
+The data are plain: the resolved spec (`sweep.yaml` as a dict) and the run records (one dict
+per run, as `fcctl.sweep.results` writes them); `fcctl.sweep.plot_sweep` reads them from a
+sweep directory and hands them here.
 """
 
 from __future__ import annotations
@@ -17,18 +21,17 @@ from typing import Any
 import numpy as np
 
 from fcctl.errors import FcctlError
+from fcctl.files import slug
 from fcctl.plots.files import save_figure
-from fcctl.sweep.points import read_resolved
-from fcctl.sweep.results import SPEC_FILE, read_records
-from fcctl.sweep.worker import COMPLETE
+from fcctl.plots.style import new_figure
+from fcctl.status import COMPLETE
 
-FIGURES_DIR = "figures"
 _LINE_STYLES = ("-", "--", "-.", ":")
 _MARKERS = ("o", "s", "^", "x")
 
 
 class PlotError(FcctlError):
-    """A sweep directory that cannot be plotted (no sweep, nothing recorded, too many axes)."""
+    """A sweep that cannot be plotted (no sweep, nothing recorded, too many axes)."""
 
 
 @dataclass(frozen=True)
@@ -129,56 +132,40 @@ def _label(value: Any) -> str:
     return f"{value:.4g}" if isinstance(value, float) else str(value)
 
 
-def _slug(text: str) -> str:
-    return "".join(c if c.isalnum() or c in "._-" else "_" for c in text)
+def write_sweep_figures(
+    spec: dict[str, Any], records: list[dict[str, Any]], out: Path
+) -> list[Path]:
+    """Draw the figures of a sweep into the directory `out` (created), as PNG and PDF.
 
-
-def plot_sweep(directory: Path) -> list[Path]:
-    """Draw the figures of a sweep directory into DIR/figures/ (PNG and PDF).
+    Args:
+        spec: the resolved sweep spec (axes, combine, stages, seeds, metrics, name).
+        records: one record per recorded run (index, values, stage, status, metrics).
+        out: where the figures go (a sweep directory's `figures/`).
 
     Returns:
         The PNG and PDF paths written.
 
     Raises:
-        PlotError: not a sweep directory, no run recorded, or more than two swept axes.
+        PlotError: no swept axis or more than two (nothing is written then).
     """
-    spec_file = directory / SPEC_FILE
-    if not spec_file.is_file():
-        raise PlotError(f"{directory}: not a sweep directory (no {SPEC_FILE})")
-    spec = read_resolved(spec_file)
-    records = list(read_records(directory).values())
-    if not records:
-        raise PlotError(f"{directory}: no run recorded yet")
     axes = swept_axes(spec, records)
+    if len(axes) not in (1, 2):
+        raise PlotError(
+            f"{out.parent}: {len(axes)} swept axes; the sweep figures show one or two "
+            "(the results table has them all)"
+        )
     stages = [s for s in spec.get("stages", []) if any(r["stage"] == s for r in records)]
     metrics = list(spec.get("metrics", []))
-    out = directory / FIGURES_DIR
     out.mkdir(exist_ok=True)
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    if len(axes) == 1:
+        return _line_figure(out, spec, records, axes[0], stages, metrics)
     written: list[Path] = []
-    try:
-        if len(axes) == 1:
-            written += _line_figure(plt, out, spec, records, axes[0], stages, metrics)
-        elif len(axes) == 2:
-            for metric in metrics:
-                written += _heat_map(plt, out, spec, records, axes, stages, metric)
-        else:
-            raise PlotError(
-                f"{directory}: {len(axes)} swept axes; plot_sweep draws one or two "
-                "(the results table has them all)"
-            )
-    finally:
-        plt.close("all")
+    for metric in metrics:
+        written += _heat_map(out, spec, records, axes, stages, metric)
     return written
 
 
 def _line_figure(
-    plt: Any,
     out: Path,
     spec: dict[str, Any],
     records: list[dict[str, Any]],
@@ -188,9 +175,8 @@ def _line_figure(
 ) -> list[Path]:
     numeric = _numeric(axis.values)
     x = np.array(axis.values, dtype=float) if numeric else np.arange(len(axis.values))
-    fig, panels = plt.subplots(
-        len(metrics), 1, figsize=(6.4, 1.2 + 2.0 * len(metrics)), sharex=True, squeeze=False
-    )
+    fig = new_figure((6.4, 1.2 + 2.0 * len(metrics)), layout=None)
+    panels = fig.subplots(len(metrics), 1, sharex=True, squeeze=False)
     seeds = len(spec.get("seeds", [])) or 1
     for panel, metric in zip(panels[:, 0], metrics, strict=True):
         failed = 0
@@ -220,11 +206,10 @@ def _line_figure(
     band = f"mean over {seeds} seeds, band min–max" if seeds > 1 else "one seed"
     fig.suptitle(f"{spec.get('name', 'sweep')}: {band}", fontsize=10)
     fig.tight_layout()
-    return save_figure(fig, out / f"metrics_vs_{_slug(axis.path)}")
+    return save_figure(fig, out / f"metrics_vs_{slug(axis.path)}")
 
 
 def _heat_map(
-    plt: Any,
     out: Path,
     spec: dict[str, Any],
     records: list[dict[str, Any]],
@@ -236,9 +221,8 @@ def _heat_map(
     grids = [grid_mean(records, rows, cols, metric, stage) for stage in stages]
     finite = np.concatenate([g[np.isfinite(g)] for g in grids])
     vmin, vmax = (float(finite.min()), float(finite.max())) if len(finite) else (0.0, 1.0)
-    fig, panels = plt.subplots(
-        1, len(stages), figsize=(1.0 + 3.6 * len(stages), 3.8), squeeze=False, sharey=True
-    )
+    fig = new_figure((1.0 + 3.6 * len(stages), 3.8), layout=None)
+    panels = fig.subplots(1, len(stages), squeeze=False, sharey=True)
     image = None
     for panel, stage, grid in zip(panels[0], stages, grids, strict=True):
         image = panel.imshow(
@@ -255,7 +239,8 @@ def _heat_map(
                 color = "k" if bright else "w"
                 panel.text(j, i, text, ha="center", va="center", fontsize=7, color=color)
     panels[0, 0].set_ylabel(rows.title, fontsize=8)
+    assert image is not None  # a recorded stage has a panel
     fig.colorbar(image, ax=panels[0].tolist(), label=metric, shrink=0.9)
     seeds = len(spec.get("seeds", [])) or 1
     fig.suptitle(f"{spec.get('name', 'sweep')}: {metric}, mean over {seeds} seed(s)", fontsize=10)
-    return save_figure(fig, out / _slug(metric))
+    return save_figure(fig, out / slug(metric))

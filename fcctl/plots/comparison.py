@@ -1,4 +1,4 @@
-"""Figures of a comparison directory, from its summary and its runs' logs alone.
+"""Figures of a comparison, from its summary and its runs' logs alone.
 
 - ``NAME_metrics``: each metric against the axis (one line per variant), or as bars per
   variant without an axis.
@@ -7,21 +7,22 @@
 - ``NAME_tradeoff``: one metric against another, one point per variant and axis value.
 
 Each as PNG and PDF in the comparison directory; matplotlib on an Agg canvas, never shown.
+The data are plain: the comparison's summary.json and resolved spec (compare.yaml) as dicts;
+`fcctl.compare.plot_comparison` reads them from a comparison directory and hands them here.
 """
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from ruamel.yaml import YAML
 
-from fcctl.compare.run import SPEC_FILE, SUMMARY_FILE
-from fcctl.errors import ConfigError
 from fcctl.plots.files import save_figure
-from fcctl.plots.section2 import COLORS, read_signals, stage_log_of, time_series_figure
+from fcctl.plots.run import read_run
+from fcctl.plots.style import new_figure, paper_style
+from fcctl.plots.time_series import COLORS, stage_signals, time_series_figure
+from fcctl.status import COMPLETE, FAILED
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -50,23 +51,19 @@ METRIC_LABELS = {
 }
 
 
-def _read(directory: Path) -> tuple[dict[str, Any], dict[str, Any]]:
-    try:
-        summary = json.loads((directory / SUMMARY_FILE).read_text(encoding="utf-8"))
-        spec = YAML(typ="safe", pure=True).load((directory / SPEC_FILE).read_text("utf-8"))
-    except (OSError, ValueError) as exc:
-        raise ConfigError.single(str(directory), f"not a finished comparison: {exc}") from None
-    return summary, spec
+def write_comparison_figures(
+    directory: Path, summary: dict[str, Any], spec: dict[str, Any]
+) -> list[Path]:
+    """Write the figures of a comparison into its directory; returns the files, PNG first.
 
-
-def plot_comparison(directory: Path) -> list[Path]:
-    """Write the figures of a comparison directory; returns the files, PNG before PDF.
+    Args:
+        directory: the comparison directory (its runs' logs under the summary's ``run``).
+        summary: its summary.json (name, metrics, variants, axis, results).
+        spec: its resolved spec (keep, figures).
 
     Raises:
-        ConfigError: not a finished comparison, or a run's log is missing or unreadable.
+        ConfigError: a run's log is missing or unreadable.
     """
-    directory = Path(directory)
-    summary, spec = _read(directory)
     name = summary["name"]
     written: list[Path] = []
     figures: list[tuple[str, Figure]] = [(f"{name}_metrics", metrics_figure(summary))]
@@ -81,23 +78,8 @@ def plot_comparison(directory: Path) -> list[Path]:
     return written
 
 
-def _new_figure(size: tuple[float, float]) -> Figure:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    figure = Figure(figsize=size, layout="constrained")
-    FigureCanvasAgg(figure)
-    return figure
-
-
-def _style() -> Any:
-    from fcctl.plots.figures import _style as paper_style
-
-    return paper_style()
-
-
 def _metric(result: dict[str, Any], metric: str) -> float:
-    value = result["metrics"].get(metric) if result["status"] == "complete" else None
+    value = result["metrics"].get(metric) if result["status"] == COMPLETE else None
     return float(value) if isinstance(value, int | float) else float("nan")
 
 
@@ -112,8 +94,8 @@ def metrics_figure(summary: dict[str, Any]) -> Figure:
     axis = summary.get("axis")
     columns = 2 if len(metrics) > 1 else 1
     rows = -(-len(metrics) // columns)
-    with _style():
-        figure = _new_figure((7.5 if columns == 2 else 6.0, 1.4 + 2.6 * rows))
+    with paper_style():
+        figure = new_figure((7.5 if columns == 2 else 6.0, 1.4 + 2.6 * rows))
         grid = figure.subplots(rows, columns, squeeze=False)
         for k in range(rows * columns, len(metrics), -1):
             grid.flat[k - 1].set_visible(False)
@@ -182,11 +164,11 @@ def comparison_time_figure(
         for result in summary["results"]:
             if result["variant"] != variant["name"] or (axis and result["value"] != at):
                 continue
-            if result["run"] is None or result["status"] not in ("complete", "failed"):
+            if result["run"] is None or result["status"] not in (COMPLETE, FAILED):
                 continue
-            log = stage_log_of(directory / result["run"])
-            label = variant["title"] + ("" if result["status"] == "complete" else " (failed)")
-            curves.append((label, read_signals(log)))
+            (log,) = read_run(directory / result["run"]).stages  # a comparison's run: one stage
+            label = variant["title"] + ("" if result["status"] == COMPLETE else f" ({FAILED})")
+            curves.append((label, stage_signals(log.record)))
     title = f"{summary['name']}: over time"
     if axis:
         unit = f" {axis['unit']}" if axis["unit"] else ""
@@ -203,8 +185,8 @@ def comparison_time_figure(
 def tradeoff_figure(summary: dict[str, Any], x_metric: str, y_metric: str) -> Figure:
     """y against x, one point per variant and axis value (connected in axis order)."""
     axis = summary.get("axis")
-    with _style():
-        figure = _new_figure((6.4, 5.4))
+    with paper_style():
+        figure = new_figure((6.4, 5.4))
         axes = figure.subplots()
         for j, variant in enumerate(summary["variants"]):
             results = [r for r in summary["results"] if r["variant"] == variant["name"]]
