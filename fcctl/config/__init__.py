@@ -8,12 +8,12 @@ from pathlib import Path
 from typing import Any
 
 from fcctl.config import sensor_design_file
-from fcctl.config.common import Matrix6
 from fcctl.config.controller import STAGES, Stage
 from fcctl.config.derived import resolve_derived
 from fcctl.config.experiment import ExperimentConfig
-from fcctl.config.loader import (
-    DEFAULT_EXPERIMENT,
+from fcctl.config.loader import DEFAULT_EXPERIMENT
+from fcctl.schema import (
+    Matrix6,
     YamlDocument,
     apply_overrides,
     dump_yaml,

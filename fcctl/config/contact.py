@@ -7,7 +7,8 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from fcctl.config.common import Finite, Model, NonNegative, PoseConfig, Positive, Vec3
+from fcctl.config.common import PoseConfig
+from fcctl.schema import Finite, Model, NonNegative, Positive, Vec3
 
 
 class FrictionConfig(Model):

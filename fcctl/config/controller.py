@@ -7,7 +7,8 @@ from typing import Annotated, Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from fcctl.config.common import AXES6, Axis6, Model, NonNegative, NonNegativeVec6, Positive, Vec6
+from fcctl.config.common import AXES6, Axis6
+from fcctl.schema import Model, NonNegative, NonNegativeVec6, Positive, Vec6
 
 STAGES = ("none", "4.2", "4.3", "4.4")
 Stage = Literal["none", "4.2", "4.3", "4.4"]

@@ -8,7 +8,6 @@ from pydantic import Field, model_validator
 from pydantic_core import PydanticCustomError
 
 from fcctl.config.checks import cross_field_problems
-from fcctl.config.common import CROSS_SECTION_ERROR, Model
 from fcctl.config.contact import ContactConfig
 from fcctl.config.controller import ControllerConfig
 from fcctl.config.interface import InterfaceConfig
@@ -18,6 +17,7 @@ from fcctl.config.sensor import SensorConfig
 from fcctl.config.task import TaskConfig
 from fcctl.config.tool import ToolConfig
 from fcctl.config.tracking import TrackingConfig
+from fcctl.schema import CROSS_SECTION_ERROR, Model
 
 
 class ExperimentConfig(Model):

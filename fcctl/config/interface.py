@@ -6,7 +6,7 @@ from typing import Annotated
 
 from pydantic import Field, model_validator
 
-from fcctl.config.common import Model, Positive
+from fcctl.schema import Model, Positive
 
 Probability = Annotated[float, Field(ge=0.0, lt=1.0, allow_inf_nan=False)]
 PacketIndices = tuple[Annotated[int, Field(ge=0)], ...]

@@ -1,25 +1,15 @@
 """Every config model and field type under one name, for importers that want them together.
 
 The models live in one module per section (`fcctl.config.robot`, `.tool`, `.sensor`,
-`.contact`, `.interface`, `.tracking`, `.controller`, `.task`, `.plant`), the shared field
-types in `fcctl.config.common`, the whole experiment in `fcctl.config.experiment`, its
+`.contact`, `.interface`, `.tracking`, `.controller`, `.task`, `.plant`), the field types
+shared with the other config formats in `fcctl.schema`, those of experiments only in
+`fcctl.config.common`, the whole experiment in `fcctl.config.experiment`, its
 checks across sections in `fcctl.config.checks` and derived quantities in
 `fcctl.config.derived`.
 """
 
 from fcctl.config.checks import cross_field_problems
-from fcctl.config.common import (
-    Finite,
-    Matrix6,
-    Model,
-    NonNegative,
-    NonNegativeVec6,
-    PoseConfig,
-    Positive,
-    PositiveVec6,
-    Vec3,
-    Vec6,
-)
+from fcctl.config.common import PoseConfig
 from fcctl.config.contact import (
     ContactConfig,
     ConveyorConfig,
@@ -51,6 +41,17 @@ from fcctl.config.sensor import SensorConfig, check_stiffness_matrix
 from fcctl.config.task import ApproachConfig, MoveConfig, TaskConfig
 from fcctl.config.tool import ToolConfig
 from fcctl.config.tracking import TrackingConfig
+from fcctl.schema import (
+    Finite,
+    Matrix6,
+    Model,
+    NonNegative,
+    NonNegativeVec6,
+    Positive,
+    PositiveVec6,
+    Vec3,
+    Vec6,
+)
 
 __all__ = [
     "STAGES",

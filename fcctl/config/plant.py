@@ -7,7 +7,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field
 
-from fcctl.config.common import Model, Positive, Vec3
+from fcctl.schema import Model, Positive, Vec3
 
 
 class PlantConfig(Model):

@@ -6,7 +6,8 @@ from typing import Literal
 
 from pydantic import Field
 
-from fcctl.config.common import Finite, Model, NonNegative, PoseConfig, Positive
+from fcctl.config.common import PoseConfig
+from fcctl.schema import Finite, Model, NonNegative, Positive
 
 
 class ServoConfig(Model):

@@ -5,17 +5,18 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field, model_validator
 
-from fcctl.config.common import (
-    AXES6,
-    Axis6,
+from fcctl.config.common import AXES6, Axis6, PoseConfig
+from fcctl.schema import (
     Matrix6,
     Model,
     NonNegative,
     NonNegativeVec6,
-    PoseConfig,
     PositiveVec6,
     Vec6,
+    check_stiffness_matrix,
 )
+
+__all__ = ["SensorConfig", "check_stiffness_matrix"]
 
 
 class SensorConfig(Model):
@@ -75,19 +76,3 @@ class SensorConfig(Model):
         if self.stiffness_matrix is not None:
             check_stiffness_matrix(np.array(self.stiffness_matrix))
         return self
-
-
-def check_stiffness_matrix(matrix: np.ndarray) -> None:
-    """Raise ValueError unless `matrix` is a symmetric positive definite 6×6 stiffness."""
-    if matrix.shape != (6, 6):
-        raise ValueError("stiffness matrix must be 6×6")
-    if not np.allclose(matrix, matrix.T, rtol=1e-9, atol=1e-9 * float(np.abs(matrix).max())):
-        raise ValueError("stiffness matrix must be symmetric")
-    eig = np.linalg.eigvalsh(matrix)
-    if eig[0] <= 0.0:
-        axes = ("x", "y", "z", "α", "β", "γ")
-        weakest = np.linalg.eigh(matrix)[1][:, 0]
-        raise ValueError(
-            "stiffness matrix must be positive definite; it cannot carry load along "
-            f"{axes[int(np.argmax(np.abs(weakest)))]}"
-        )

@@ -13,12 +13,17 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, field_validator
 
-from fcctl.config.common import Matrix6, PositiveVec6
-from fcctl.config.loader import YamlDocument, read_yaml, validate
-from fcctl.config.sensor import check_stiffness_matrix
 from fcctl.config.sensor_design_model import SensorDesign, SpecError, design_sensor
 from fcctl.config.sensor_design_spec import SensorDesignSpec
 from fcctl.errors import ConfigError, Problem
+from fcctl.schema import (
+    Matrix6,
+    PositiveVec6,
+    YamlDocument,
+    check_stiffness_matrix,
+    read_yaml,
+    validate,
+)
 
 #: Keys that mark a design spec (as opposed to a `fcctl design-sensor` result).
 SPEC_KEYS = ("measurement_units", "springs")

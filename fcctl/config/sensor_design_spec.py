@@ -19,14 +19,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
-from fcctl.config.common import (
-    Finite,
-    Model,
-    NonNegative,
-    Positive,
-    PositiveVec6,
-    Vec3,
-)
+from fcctl.schema import Finite, Model, NonNegative, Positive, PositiveVec6, Vec3
 
 AXES = ("x", "y", "z", "α", "β", "γ")
 LOAD_UNITS = ("N", "N", "N", "N m", "N m", "N m")

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from fcctl.config.common import Model, NonNegative, PoseConfig, Positive, Vec6
+from fcctl.config.common import PoseConfig
+from fcctl.schema import Model, NonNegative, Positive, Vec6
 
 
 class MoveConfig(Model):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field, field_validator
 
-from fcctl.config.common import Model, Positive, Vec3, Vec6
+from fcctl.schema import Model, Positive, Vec3, Vec6
 
 
 class ToolConfig(Model):

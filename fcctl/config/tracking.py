@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from fcctl.config.common import Model, NonNegative, Positive
+from fcctl.schema import Model, NonNegative, Positive
 
 
 class TrackingConfig(Model):

@@ -10,8 +10,8 @@ from pydantic import ValidationError
 
 from fcctl.config import load_experiment
 from fcctl.config.checks import CROSS_FIELD_CHECKS, cross_field_problems
-from fcctl.config.common import CROSS_SECTION_ERROR
 from fcctl.config.models import ExperimentConfig
+from fcctl.schema import CROSS_SECTION_ERROR
 
 
 def test_every_check_says_what_it_checks_and_why() -> None:
@@ -39,7 +39,7 @@ def test_the_model_itself_reports_every_problem_with_its_field() -> None:
 
 
 def test_the_config_package_imports_nothing_above_it() -> None:
-    """Layer 1: fcctl.config depends on fcctl.errors only (no control, no sensor_design)."""
+    """fcctl.config depends on fcctl.schema and fcctl.errors only (no control)."""
     code = (
         "import sys, fcctl.config, fcctl.config.models\n"
         "print(' '.join(sorted(m for m in sys.modules if m.startswith('fcctl'))))"
@@ -48,4 +48,4 @@ def test_the_config_package_imports_nothing_above_it() -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     ).stdout.split()
     above = [m for m in modules if m not in ("fcctl", "fcctl.errors", "fcctl.config")]
-    assert all(m.startswith("fcctl.config.") for m in above), above
+    assert all(m.startswith(("fcctl.config.", "fcctl.schema")) for m in above), above
