@@ -7,7 +7,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from fcctl.config import sensor_design_file
 from fcctl.config.controller import STAGES, Stage
 from fcctl.config.derived import resolve_derived
 from fcctl.config.experiment import ExperimentConfig
@@ -24,6 +23,7 @@ from fcctl.schema import (
     shipped_configs,
     validate,
 )
+from fcctl.sensor_design import files as design_files
 
 __all__ = [
     "STAGES",
@@ -82,7 +82,7 @@ def _resolve_files(config: ExperimentConfig, doc: YamlDocument) -> ExperimentCon
 def _read_sensor_design(path: Path) -> tuple[Matrix6, tuple[float, ...] | None]:
     """Stiffness (and range) from a `fcctl design-sensor` result or a design spec."""
     return read_once(
-        ("sensor design", str(path)), lambda: sensor_design_file.stiffness_from_design_file(path)
+        ("sensor design", str(path)), lambda: design_files.stiffness_from_design_file(path)
     )
 
 

@@ -1,8 +1,9 @@
-"""Design specs and results as files: `sensor.yaml`, the output directory.
+"""Design specs and results as files: located loading, `sensor.yaml`, the output directory.
 
-Reading a design file (spec or result) is part of loading an experiment config, so it lives in
-`fcctl.config.sensor_design_file`; its names are re-exported here. Every problem in a spec is a
-`ConfigError` with `file:line:col: dotted.path: message`.
+Every problem in a spec is a `ConfigError` with `file:line:col: dotted.path: message`, both for
+field errors (pydantic) and for design errors (`SpecError` from the model, located here).
+`stiffness_from_design_file` is what loading an experiment config (`fcctl.config`, which sits
+above this package) calls for `sensor: {design: ...}`.
 """
 
 from __future__ import annotations
@@ -12,34 +13,28 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, field_validator
 
-from fcctl.config.loader import dump_yaml, read_yaml
-from fcctl.config.sensor_design_file import (
-    SPEC_KEYS,
-    DesignResultFile,
-    design_from_document,
-    stiffness_from_design_file,
+from fcctl.errors import ConfigError, Problem
+from fcctl.schema import (
+    Matrix6,
+    PositiveVec6,
+    YamlDocument,
+    check_stiffness_matrix,
+    dump_yaml,
+    read_yaml,
+    validate,
 )
-from fcctl.config.sensor_design_model import SensorDesign
-from fcctl.errors import ConfigError
+from fcctl.sensor_design.model import SensorDesign, SpecError, design_sensor
+from fcctl.sensor_design.spec import SensorDesignSpec
 
 SENSOR_FILE = "sensor.yaml"
 FIGURE_FILE = "layout.png"
 
 AXIS_NAMES = ("x", "y", "z", "alpha", "beta", "gamma")
 
-__all__ = [
-    "FIGURE_FILE",
-    "SENSOR_FILE",
-    "SPEC_KEYS",
-    "DesignResultFile",
-    "WrittenDesign",
-    "design_from_document",
-    "design_from_file",
-    "sensor_file_text",
-    "stiffness_from_design_file",
-    "write_sensor_design",
-]
+#: Keys that mark a design spec (as opposed to a `fcctl design-sensor` result).
+SPEC_KEYS = ("measurement_units", "springs")
 
 _HEADER = """\
 # Large compliant force-torque sensor written by `fcctl design-sensor` (paper §5).
@@ -52,6 +47,21 @@ _HEADER = """\
 # that deflects one axis alone by its full range.
 # Use it in an experiment config: `sensor: {{design: <this file>}}` (stiffness and range).
 """
+
+
+class DesignResultFile(BaseModel):
+    """The keys of a `sensor.yaml` that an experiment reads; the others are for people."""
+
+    model_config = ConfigDict(frozen=True, extra="ignore")
+
+    stiffness_matrix: Matrix6
+    range: PositiveVec6 | None = None
+
+    @field_validator("stiffness_matrix")
+    @classmethod
+    def _stiffness(cls, value: Matrix6) -> Matrix6:
+        check_stiffness_matrix(np.array(value))
+        return value
 
 
 @dataclass(frozen=True)
@@ -71,6 +81,20 @@ class WrittenDesign:
     figure_file: Path
 
 
+def design_from_document(doc: YamlDocument) -> SensorDesign:
+    """Validate a parsed spec and compute the design; every problem located in `doc`.
+
+    Raises:
+        ConfigError: field errors and design errors, as `file:line:col: dotted.path: message`.
+    """
+    spec = validate(doc, SensorDesignSpec)
+    try:
+        return design_sensor(spec)
+    except SpecError as exc:
+        location, dotted = doc.locate(exc.path)
+        raise ConfigError([Problem(location, dotted, exc.message)]) from None
+
+
 def design_from_file(path: str | Path) -> SensorDesign:
     """Read a design spec (YAML) and compute the sensor.
 
@@ -78,6 +102,39 @@ def design_from_file(path: str | Path) -> SensorDesign:
         ConfigError: unreadable file, YAML syntax, bad fields or an infeasible design, located.
     """
     return design_from_document(read_yaml(path))
+
+
+def stiffness_from_design_file(path: str | Path) -> tuple[Matrix6, PositiveVec6 | None]:
+    """Stiffness (and range, when given) of a sensor design file, for an experiment config.
+
+    `path` is either a result of `fcctl design-sensor` (it has `stiffness_matrix`) or a design
+    spec (it has `measurement_units` and `springs`), which is computed here.
+
+    Returns:
+        The 6×6 stiffness at the sensor centre, sensor frame, SI; and the ± measurable range
+        per axis [m, rad], or None when a result file does not give it.
+
+    Raises:
+        ConfigError: located, for either kind of file.
+    """
+    doc = read_yaml(path)
+    data = doc.data
+    if "stiffness_matrix" not in data:
+        if not any(key in data for key in SPEC_KEYS):
+            raise ConfigError.single(
+                str(path),
+                "sensor design has neither 'stiffness_matrix' (a `fcctl design-sensor` result) "
+                "nor 'measurement_units' and 'springs' (a design spec)",
+                line=1,
+                column=1,
+            )
+        design = design_from_document(doc)
+        result = DesignResultFile.model_validate(
+            {"stiffness_matrix": _floats(design.stiffness_matrix), "range": _floats(design.range)}
+        )
+    else:
+        result = validate(doc, DesignResultFile)
+    return result.stiffness_matrix, result.range
 
 
 def sensor_file_text(design: SensorDesign, source: str) -> str:

@@ -186,7 +186,7 @@ def test_a_load_inside_files_read_once_equals_a_fresh_one_and_leaves_no_trace() 
     the sensor design is computed once."""
     from unittest import mock
 
-    from fcctl.config import sensor_design_file as design
+    from fcctl.sensor_design import files as design
 
     fresh = load_experiment(None, ["contact.friction.coefficient=0.3"]).config
     with (
