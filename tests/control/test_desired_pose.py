@@ -81,7 +81,7 @@ def test_lower_row_of_eq7_replaces_unsensed_components_by_the_reference() -> Non
 
 @pytest.mark.parametrize("d", [np.array([0.35, 0.0, 0.2]), np.array([0.1, -0.3, 0.5])])
 def test_tcp_compliance_translational_block_is_cp_minus_d_cphi_d(d: np.ndarray) -> None:
-    """DESIGN.md reading note: for ˢR_a = I the tcp's translational compliance is
+    """docs/design.md §1 reading note: for ˢR_a = I the tcp's translational compliance is
     Cp − [d]× Cφ [d]×, the rotational one Cφ, and the coupling Cφ [d]×."""
     rng = np.random.default_rng(3)
     A = rng.normal(size=(6, 6))

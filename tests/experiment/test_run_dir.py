@@ -1,4 +1,4 @@
-"""The run directory contract (DESIGN.md §5): logs, summary, failure and interruption marks."""
+"""The run directory contract (docs/design.md §5): logs, summary, failure and interruption marks."""
 
 from __future__ import annotations
 
