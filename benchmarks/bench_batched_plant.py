@@ -1,4 +1,4 @@
-"""What stepping K simulations side by side in one process could buy (prototype, issue 6).
+"""What stepping K simulations side by side in one process could buy (a prototype).
 
     python benchmarks/bench_batched_plant.py [--steps 2000]
 

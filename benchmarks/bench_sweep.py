@@ -84,7 +84,7 @@ def main() -> None:
                 f"= {rate:6.2f} runs/s  ({rate * baseline:4.2f}× the single-run rate; "
                 f"median run in a worker {statistics.median(per_run):.3f} s)"
             )
-        print("  target of issue 6: 10 runs/s on 2 cores")
+        print("  target: 10 runs/s on 2 cores")
 
 
 if __name__ == "__main__":

@@ -159,7 +159,7 @@ def stage_metrics(
         )
         result.update(_transient_metrics(record, config, force, contact_time, desired_normal))
     result.update(_path_metrics(record, config, hold_start))
-    result.update(_section2_metrics(record, config, hold_start))
+    result.update(_feature_metrics(record, config, hold_start))
     return result
 
 
@@ -251,7 +251,7 @@ def _reference_rotations(desired: np.ndarray, reference: np.ndarray) -> np.ndarr
     return out
 
 
-def _section2_metrics(
+def _feature_metrics(
     record: StageRecord, config: ExperimentConfig, hold_start: float
 ) -> dict[str, Any]:
     """Metrics of the recorded §2 groups (interface, object and tracking, impedance)."""

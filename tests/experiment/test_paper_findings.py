@@ -1,4 +1,4 @@
-"""Issue 3: the paper's findings of §4 and §6, reproduced on the shipped experiments.
+"""The paper's findings of §4 and §6, reproduced on the shipped experiments.
 
 The numbers come from `summary.json` of real runs: the four stages of the point-surface
 experiment in one run directory (what `fcctl simulate --stage all` writes), the form-fit

@@ -1,4 +1,4 @@
-"""Issue 2, requirement 9: physics that must show, as tests on real runs of shipped configs."""
+"""Physics that must show, as tests on real runs of shipped configs."""
 
 from __future__ import annotations
 

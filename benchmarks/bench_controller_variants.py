@@ -5,7 +5,7 @@
    normal equations per cycle, and against numpy's lstsq of the stacked equations.
 2. The controller cycle (median over a run) of the §2 configurations against the paper's.
 
-    python benchmarks/bench_section2.py
+    python benchmarks/bench_controller_variants.py
 """
 
 from __future__ import annotations

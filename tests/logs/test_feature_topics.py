@@ -26,7 +26,7 @@ def _topics(bag: Path) -> dict[str, int]:
 
 
 @pytest.mark.parametrize("groups", [ALL, *(frozenset({g}) for g in OPTIONAL_GROUPS)])
-def test_round_trip_of_the_section2_groups(groups: frozenset[str], tmp_path: Path) -> None:
+def test_round_trip_of_the_optional_groups(groups: frozenset[str], tmp_path: Path) -> None:
     record = random_record(seed=11, groups=groups)
     bag = write_stage(record, tmp_path, "s", plant_decimation=3)
     assert_same_record(read_stage(bag), record, plant_decimation=3)
@@ -77,7 +77,7 @@ def test_a_malformed_group_is_refused_naming_the_field(tmp_path: Path) -> None:
     assert list(tmp_path.iterdir()) == []
 
 
-def test_a_run_with_section2_features_logs_their_topics(tmp_path: Path) -> None:
+def test_a_run_with_the_optional_features_logs_their_topics(tmp_path: Path) -> None:
     """A simulated run with lost packets, a tracked moving object and impedance: the topics
     are there and read back as recorded."""
     from fcctl.config import load_experiment

@@ -1,4 +1,4 @@
-"""Issue 5 (§2) on real runs of the shipped configs: the interface in time constants, direct
+"""The paper's §2 on real runs of the shipped configs: the interface in time constants, direct
 control and its tuning, moving objects with and without extrapolation, force feed-forward,
 and the impedance trade-off. Reference values from the closed forms in the docstrings."""
 
@@ -16,7 +16,7 @@ from fcctl.experiment.run_dir import measure_stage
 from fcctl.model.arm import MountGeometry
 from fcctl.plant.multibody import sensor_stiffness
 
-SECTION2 = Path(__file__).resolve().parents[2] / "configs" / "section2"
+FEATURES = Path(__file__).resolve().parents[2] / "configs" / "section2"
 
 
 @pytest.mark.parametrize(
@@ -24,14 +24,14 @@ SECTION2 = Path(__file__).resolve().parents[2] / "configs" / "section2"
 )
 def test_the_segment_in_servo_time_constants_becomes_whole_cycles(period, cycles) -> None:
     """6 τ with τ = 1/(2π 12 Hz) = 13.26 ms is 79.6 ms: ⌈79.6 ms / T0⌉ cycles."""
-    config = load_experiment(SECTION2 / "pressing.yaml", [f"interface.period={period}"]).config
+    config = load_experiment(FEATURES / "pressing.yaml", [f"interface.period={period}"]).config
     assert servo_time_constant(config) == pytest.approx(1 / (2 * math.pi * 12.0))
     assert config.interface.horizon_cycles == cycles == math.ceil(6 * 0.0132629 / period)
 
 
 def test_the_shipped_4_and_12_ms_interfaces_keep_the_segment_length() -> None:
     for name, cycles in (("interface_4ms.yaml", 20), ("interface_12ms.yaml", 7)):
-        config = load_experiment(SECTION2 / name).config
+        config = load_experiment(FEATURES / name).config
         assert config.interface.horizon_cycles == cycles
         _, metrics = measure_stage(
             config.model_copy(update={"task": config.task.model_copy(update={"duration": 2.0})})
@@ -44,7 +44,7 @@ def test_direct_gains_follow_the_tuning_rule(period) -> None:
     """ω_c = min((90° − atan 0.25 − 45°) / τ, ω₁/8), τ = 2 T0 + 3/(2π 12 Hz);
     kp = ω_c T0 / (k √(1 + 0.25²)), ki = kp 0.25 ω_c T0 with k = 2.02e5 N/m."""
     config = load_experiment(
-        SECTION2 / "direct.yaml", [f"interface.period={period}", "task.duration=1.0"]
+        FEATURES / "direct.yaml", [f"interface.period={period}", "task.duration=1.0"]
     ).config
     _, metrics = measure_stage(config)
     delay = 2 * period + 3 / (2 * math.pi * 12.0)
@@ -64,11 +64,11 @@ def test_direct_gains_follow_the_tuning_rule(period) -> None:
 
 def test_direct_control_holds_the_force_and_has_no_desired_pose_to_compensate() -> None:
     """The baseline presses 100 N within 1 % at T0 = 10 ms; a §4 stage is refused."""
-    _, metrics = measure_stage(load_experiment(SECTION2 / "direct.yaml").config)
+    _, metrics = measure_stage(load_experiment(FEATURES / "direct.yaml").config)
     assert abs(metrics["normal_force_final_error"]) < 0.01
     assert metrics["force_error_rms_N"] < 2.0
     with pytest.raises(Exception, match="direct controller computes none"):
-        load_experiment(SECTION2 / "direct.yaml", ["controller.stage=4.3"])
+        load_experiment(FEATURES / "direct.yaml", ["controller.stage=4.3"])
 
 
 @pytest.fixture(scope="module")
@@ -76,7 +76,7 @@ def conveyor() -> dict[str, dict]:
     """The conveyor at constant speed, the measurement 60 ms late: extrapolated or held."""
     out = {}
     for name, extra in (("extrapolated", []), ("held", ["controller.extrapolation=none"])):
-        config = load_experiment(SECTION2 / "conveyor.yaml", ["tracking.delay=0.06", *extra]).config
+        config = load_experiment(FEATURES / "conveyor.yaml", ["tracking.delay=0.06", *extra]).config
         out[name] = measure_stage(config)[1]
     return out
 
@@ -108,7 +108,7 @@ def test_force_feedforward_removes_the_pose_error_of_a_finite_stiffness_servo(
     (f = f_d / (1 + 1/(C K))); with fd and τcd = Jᵀ fd the error is gone; an integrating
     servo removes it without feed-forward. The sensor stays in range."""
     config = load_experiment(
-        SECTION2 / "feedforward.yaml",
+        FEATURES / "feedforward.yaml",
         [f"controller.force_feedforward={str(feedforward).lower()}", f"robot.servo.type={servo}"],
     ).config
     _, metrics = measure_stage(config)
@@ -128,7 +128,7 @@ def test_impedance_trades_force_error_for_path_deviation() -> None:
 
     def run(*overrides: str) -> dict:
         return measure_stage(
-            load_experiment(SECTION2 / "contour_step.yaml", list(overrides)).config
+            load_experiment(FEATURES / "contour_step.yaml", list(overrides)).config
         )[1]
 
     explicit = run()
