@@ -3,6 +3,11 @@
 The module includes Pinocchio's C++ headers (header-only: it does not link the `pin` wheel's
 library, so it works with whatever `pin` is installed at run time). The headers, and the Eigen
 and Boost headers they need, come from the cmeel wheels listed as build requirements.
+
+The module is optional: without a C++17 compiler (or without the headers) the install still
+succeeds, and fcctl runs its Python plant instead, saying so (fcctl/compiled.py). The sources
+(fcctl/csrc) are compiled in parallel, one process per core: each includes Pinocchio's
+templates and takes long on its own.
 """
 
 from __future__ import annotations
@@ -10,39 +15,55 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from pybind11.setup_helpers import Pybind11Extension, build_ext
+from pybind11.setup_helpers import ParallelCompile, Pybind11Extension, build_ext
 from setuptools import setup
 
+SOURCES = sorted(str(p) for p in Path("fcctl/csrc").glob("*.cpp"))
+HEADERS = sorted(str(p) for p in Path("fcctl/csrc").glob("*.hpp"))
 
-def cmeel_include() -> str:
+
+def cmeel_include() -> str | None:
     """The `cmeel.prefix/include` directory of the build environment with all three."""
     needed = ("pinocchio/multibody.hpp", "eigen3/Eigen/Core", "boost/version.hpp")
     for entry in sys.path:
         include = Path(entry) / "cmeel.prefix" / "include"
         if all((include / name).is_file() for name in needed):
             return str(include)
-    raise RuntimeError(
-        "fcctl's build needs the Pinocchio, Eigen and Boost headers of the cmeel wheels "
-        "(libpinocchio, cmeel-eigen, cmeel-boost; build requirements in pyproject.toml); "
-        f"none of {sys.path} holds all of {needed} under cmeel.prefix/include"
-    )
+    return None
 
 
-include = cmeel_include()
-kernels = Pybind11Extension(
-    "fcctl._sim",
-    ["fcctl/_sim.cpp"],
-    include_dirs=[include, f"{include}/eigen3"],
-    define_macros=[
-        # What Pinocchio's CMake target pinocchio_headers asks of every user.
-        ("BOOST_MPL_LIMIT_LIST_SIZE", "30"),
-        ("BOOST_MPL_LIMIT_VECTOR_SIZE", "30"),
-        ("BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", None),
-        ("BOOST_FUSION_INVOKE_MAX_ARITY", "12"),
-        ("NDEBUG", None),  # Eigen's internal asserts off; Pinocchio's argument checks stay
-    ],
-    extra_compile_args=["-O3"],
-    cxx_std=17,
-)
+def kernels() -> list[Pybind11Extension]:
+    include = cmeel_include()
+    if include is None:
+        print(
+            "warning: fcctl's compiled kernels are not built: the build environment lacks the "
+            "Pinocchio, Eigen and Boost headers of the cmeel wheels (libpinocchio, cmeel-eigen, "
+            "cmeel-boost; build requirements in pyproject.toml); fcctl will run its Python plant",
+            file=sys.stderr,
+        )
+        return []
+    return [
+        Pybind11Extension(
+            "fcctl._sim",
+            SOURCES,
+            depends=HEADERS,
+            include_dirs=[include, f"{include}/eigen3"],
+            define_macros=[
+                # What Pinocchio's CMake target pinocchio_headers asks of every user.
+                ("BOOST_MPL_LIMIT_LIST_SIZE", "30"),
+                ("BOOST_MPL_LIMIT_VECTOR_SIZE", "30"),
+                ("BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", None),
+                ("BOOST_FUSION_INVOKE_MAX_ARITY", "12"),
+                ("NDEBUG", None),  # Eigen's internal asserts off; Pinocchio's argument checks stay
+            ],
+            # -g0: no debug information, which costs build time for every template instance.
+            extra_compile_args=["-O3", "-g0"],
+            cxx_std=17,
+            # A failing compiler (none installed, no C++17) is a warning, not a failed install.
+            optional=True,
+        )
+    ]
 
-setup(ext_modules=[kernels], cmdclass={"build_ext": build_ext})
+
+ParallelCompile("FCCTL_BUILD_JOBS", default=0).install()  # default: one job per core
+setup(ext_modules=kernels(), cmdclass={"build_ext": build_ext})

@@ -1,8 +1,12 @@
-"""Types of the compiled simulation kernels (fcctl/_sim.cpp)."""
+"""Types of the compiled simulation kernels (fcctl/csrc)."""
 
 from typing import Any
 
 import numpy as np
+
+from fcctl.config.models import ContactConfig, PlantConfig
+from fcctl.plant.contact import ObjectState
+from fcctl.robot.inner_loop import JointServo
 
 class Plant:
     q: np.ndarray
@@ -28,23 +32,15 @@ class Plant:
         n_arm: int,
         K: np.ndarray,
         D: np.ndarray,
-        step: float,
-        substeps: int,
+        plant: PlantConfig,
         ideal: bool,
-        contact: dict[str, Any],
-        object: dict[str, Any],
+        contact: ContactConfig,
+        object_frame: ObjectState,
     ) -> None: ...
     def check(self, limit: np.ndarray) -> int: ...
     def aba(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray: ...
     def energy(self) -> float: ...
-    def bind_servo(
-        self,
-        kp: np.ndarray,
-        kd: np.ndarray,
-        ki: np.ndarray,
-        integral: np.ndarray,
-        servo_step: float,
-    ) -> None: ...
+    def bind_servo(self, servo: JointServo) -> None: ...
     def bind_record(
         self,
         joint_position: np.ndarray,
@@ -74,9 +70,7 @@ class Robot:
         payload_armature: np.ndarray,
         joint: int,
         T_j_a: np.ndarray,
-        kp: np.ndarray,
-        kd: np.ndarray,
-        feedforward: bool,
+        servo: JointServo,
         period: float,
         step: float,
         steps: int,
@@ -97,27 +91,3 @@ class Robot:
     def replan(
         self, s: float, target: np.ndarray, v_target: np.ndarray, tau_contact: np.ndarray
     ) -> None: ...
-
-class Detector:
-    def __init__(
-        self,
-        G: np.ndarray,
-        threshold: np.ndarray,
-        torque_gain: float,
-        phi1: float,
-        initial_std: float,
-        process_variance: float,
-        measurement_variance: float,
-        orientation_check: bool,
-        uncertain_low: float,
-        uncertain_high: float,
-        deviation_low: float,
-        deviation_high: float,
-    ) -> None: ...
-    def update(
-        self,
-        wrench: np.ndarray,
-        translation: np.ndarray,
-        rotation: np.ndarray,
-        reference: np.ndarray,
-    ) -> tuple[float, float, float, np.ndarray, float, np.ndarray, float]: ...

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import contextlib
 import sys
+import warnings
 from collections.abc import Callable
 from enum import StrEnum
 from functools import partial
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, NoReturn, TypeVar
+from typing import TYPE_CHECKING, Annotated, NoReturn, TextIO, TypeVar
 
 import typer
 
@@ -43,9 +44,60 @@ class StageChoice(StrEnum):
     all = "all"
 
 
+def _print_version(value: bool) -> None:
+    """`fcctl --version`: fcctl's version, the plant engine in use and why, Pinocchio's and
+    numpy's versions."""
+    if not value:
+        return
+    import numpy
+    import pinocchio
+
+    from fcctl import __version__
+    from fcctl.compiled import engine_status
+
+    engine, reason = engine_status()
+    typer.echo(f"fcctl {__version__}")
+    typer.echo(f"plant engine: {engine} ({reason})")
+    typer.echo(f"pinocchio {pinocchio.__version__}, numpy {numpy.__version__}")
+    raise typer.Exit()
+
+
+def _show_kernel_warnings_plainly() -> None:
+    """The library warns (once per process) when it runs the Python plant for want of the
+    compiled kernels; on the command line that is one line on stderr, not a warning's
+    file:line report."""
+    show = warnings.showwarning
+
+    def plain(
+        message: Warning | str,
+        category: type[Warning],
+        filename: str,
+        lineno: int,
+        file: TextIO | None = None,
+        line: str | None = None,
+    ) -> None:
+        if category.__name__ == "KernelsMissingWarning":  # fcctl.compiled, not imported here
+            typer.echo(f"warning: {message}", err=True)
+        else:
+            show(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = plain
+
+
 @app.callback()
-def _root() -> None:
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version",
+            callback=_print_version,
+            is_eager=True,
+            help="Print fcctl's version, the plant engine in use and the libraries' versions.",
+        ),
+    ] = False,
+) -> None:
     """Explicit force control of position-controlled robots with a compliant sensor."""
+    _show_kernel_warnings_plainly()
 
 
 SetOption = Annotated[

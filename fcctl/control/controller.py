@@ -126,7 +126,7 @@ class ForceController:
         )
         # §4.1 detection; it runs from the first contact on.
         self.detector = PointSurfaceDetector(
-            self.detection_config, self.C_tcp, self.torque_noise, self.period, config.plant.engine
+            self.detection_config, self.C_tcp, self.torque_noise, self.period
         )
         # Inputs of (28)-(30), low-passed like the torque of the detection (see band_inputs);
         # (30) in particular turns the tool back by the static part of ᵃφ_a': fed back raw,

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -49,6 +48,17 @@ def rotation_per_translation(tcp_compliance: np.ndarray) -> np.ndarray:
     """G = C_φp C_pp⁻¹ [rad/m]: φ0 = G ᵃp_a' (constant for a given compliance)."""
     C_pp, C_phi_p = tcp_compliance[:3, :3], tcp_compliance[3:, :3]
     return np.asarray(np.linalg.solve(C_pp.T, C_phi_p.T).T)
+
+
+#: Condition 1: the low-passed tcp torque, in units of its threshold (the noise band), over
+#: which "no torque" fades from 1 to 0.
+NO_TORQUE_RAMP = (1.0, 2.0)
+#: Condition 2: the same torque ratio over which a tcp orientation becomes a full reading of the
+#: surface orientation (beyond the band of condition 1, so a torque there is the faces').
+FULL_CONTACT_RAMP = (2.0, 4.0)
+#: Condition 2: the change of the raw tcp torque within a cycle, in units of the threshold, over
+#: which the tool stops counting as quasi-static (a ringing tool reads nothing).
+RINGING_RAMP = (0.5, 1.0)
 
 
 def ramp(value: float, low: float, high: float) -> float:
@@ -121,9 +131,6 @@ class PointSurfaceDetector:
         torque_noise: standard deviation of the measured tcp torque per axis [N m], from the
             sensor noise and resolution.
         period: controller period T0 [s].
-        engine: `plant.engine`; `compiled` runs `update` in the compiled kernel
-            (`fcctl._sim.Detector`): one call a cycle instead of about 200 Python float
-            operations, the same numbers (tests/control/test_detection.py holds both).
     """
 
     def __init__(
@@ -132,11 +139,11 @@ class PointSurfaceDetector:
         tcp_compliance: np.ndarray,
         torque_noise: np.ndarray,
         period: float,
-        engine: str = "python",
     ) -> None:
         self.config = config
         self.C = np.asarray(tcp_compliance)
         self.G = rotation_per_translation(self.C)
+        self.G_rows = self.G.tolist()  # rows of G as floats, for update
         self.torque_threshold = np.maximum(config.torque_sigmas * torque_noise, config.torque_floor)
         self.kf = SurfaceOrientationFilter(config.initial_std, config.process_std**2 * period)
         self.measurement_variance = config.measurement_std**2
@@ -145,22 +152,6 @@ class PointSurfaceDetector:
         self.torque_list = [0.0, 0.0, 0.0]  # low-passed tcp torque [N m]
         self.last_torque: list[float] | None = None  # raw tcp torque of the previous cycle
         self.threshold_list = self.torque_threshold.tolist()
-        self.kernel: Any = None
-        if engine == "compiled":
-            from fcctl.compiled import kernels
-
-            self.kernel = kernels().Detector(
-                self.G,
-                self.torque_threshold,
-                self.torque_gain,
-                config.phi1,
-                config.initial_std,
-                self.kf.q,
-                self.measurement_variance,
-                config.orientation_check,
-                *config.uncertain_std,
-                *config.deviation,
-            )
 
     def update(
         self,
@@ -178,14 +169,14 @@ class PointSurfaceDetector:
                 rotation vector in the reference frame [rad] (a reading of the surface
                 orientation when the faces are in full contact).
         """
-        if self.kernel is not None:
-            return Detection(
-                *self.kernel.update(wrench_tcp, translation_tcp, rotation_tcp, tcp_rotation_ref)
-            )
         # Three-vectors as Python floats: at one cycle every T0, numpy's per-call overhead
         # on them would cost more than the Kalman filter.
         cfg = self.config
-        phi0 = self.G @ translation_tcp  # expected_rotation, with its constant gain
+        # φ0 = G ᵃp_a' (expected_rotation with its constant gain), summed left to right in
+        # floats: numpy's matmul may round otherwise (fused multiply-adds, depending on the
+        # CPU's BLAS kernel), and the logs are to be the same wherever they are computed.
+        t0, t1, t2 = translation_tcp.tolist()
+        phi0 = np.array([g0 * t0 + g1 * t1 + g2 * t2 for g0, g1, g2 in self.G_rows])
         ex, ey, ez = (rotation_tcp - phi0).tolist()
         error = math.sqrt(ex * ex + ey * ey + ez * ez)
         # Condition 1: torque ≈ 0 against the noise, and ᵃφ_a' within φ1 of φ0. The torque is
@@ -196,7 +187,7 @@ class PointSurfaceDetector:
             f + gain * (m - f) for f, m in zip(self.torque_list, torque, strict=True)
         ]
         torque_ratio = max(abs(f) / h for f, h in zip(self.torque_list, threshold, strict=True))
-        no_torque = 1.0 - ramp(torque_ratio, 1.0, 2.0)
+        no_torque = 1.0 - ramp(torque_ratio, *NO_TORQUE_RAMP)
         condition_torque = no_torque if error < cfg.phi1 else 0.0
         # Condition 2: the tcp orientation reads the surface only when a clear torque (beyond
         # the band of condition 1) says the faces are pressed together; the weight of the
@@ -206,10 +197,10 @@ class PointSurfaceDetector:
         previous = torque if self.last_torque is None else self.last_torque
         change = max(abs(m - p) / h for m, p, h in zip(torque, previous, threshold, strict=True))
         self.last_torque = torque
-        quasi_static = 1.0 - ramp(change, 0.5, 1.0)
+        quasi_static = 1.0 - ramp(change, *RINGING_RAMP)
         kf = self.kf
         kf.predict()
-        full_contact = ramp(torque_ratio, 2.0, 4.0) * quasi_static
+        full_contact = ramp(torque_ratio, *FULL_CONTACT_RAMP) * quasi_static
         reference = tcp_rotation_ref.tolist()
         if full_contact > 0.0:
             kf.update(reference, self.measurement_variance / full_contact)

@@ -9,7 +9,9 @@ elasto-plastic stick spring that slips at μ·f_n, the face torques of `full` ar
 limited by what the pressed face can carry. Energies are exposed for the tests.
 
 The per-step work runs on Python floats after one projection into the object frame: at 1 kHz
-numpy's per-call overhead on 3-vectors would dominate.
+numpy's per-call overhead on 3-vectors would dominate. The parameters are read from the
+configuration sections themselves (`ContactConfig` and its parts), as the compiled twin of these
+classes (fcctl/csrc/plant.cpp) reads them: one definition, in fcctl/config/models.py.
 
 A surface step (`contact.surface_step`, for contour following) makes the surface a height
 field z = −h(u) along a tangential axis u: the penetration is pen + h(u), and the slope turns
@@ -39,7 +41,7 @@ class ObjectState:
     """
 
     def __init__(self, config: ContactConfig, T_w_o: pin.SE3) -> None:
-        obj = config.object
+        obj = self.config = config.object
         self.R = np.array(T_w_o.rotation)
         self.Rt = self.R.T.copy()
         self.normal = self.R[:, 2].copy()
@@ -50,9 +52,6 @@ class ObjectState:
         self.profile = None if obj.conveyor is None else ConveyorProfile(obj.conveyor)
         q = pin.Quaternion(self.R)
         self.quaternion = np.array([q.x, q.y, q.z, q.w])  # the frame does not turn
-        self.stiffness = obj.stiffness
-        self.damping = obj.damping
-        self.mass = obj.mass
         self.x = 0.0  # suspension travel along the normal [m]
         self.xd = 0.0
         self.time = 0.0
@@ -82,36 +81,28 @@ class ObjectState:
         """Semi-implicit Euler step of the suspension under the contact force on the object
         along its normal [N]."""
         self.time += h
-        if self.stiffness is not None:
-            f = normal_force - self.stiffness * self.x - self.damping * self.xd
-            self.xd += h * f / self.mass
+        cfg = self.config
+        if cfg.stiffness is not None:
+            f = normal_force - cfg.stiffness * self.x - cfg.damping * self.xd
+            self.xd += h * f / cfg.mass
             self.x += h * self.xd
 
     def energy(self) -> float:
         """Kinetic and spring energy of the suspension [J] (the conveyor motion is imposed)."""
-        if self.stiffness is None:
+        cfg = self.config
+        if cfg.stiffness is None:
             return 0.0
-        return 0.5 * self.mass * self.xd**2 + 0.5 * self.stiffness * self.x**2
+        return 0.5 * cfg.mass * self.xd**2 + 0.5 * cfg.stiffness * self.x**2
 
 
 class Contact:
     """Contact wrench on the tool at its tip, for the configured contact type."""
 
     def __init__(self, config: ContactConfig, obj: ObjectState) -> None:
+        self.config = config
         self.kind = config.type
         self.obj = obj
-        self.k = config.stiffness
-        self.c = config.damping
-        self.mu = config.friction.coefficient
-        self.kt = config.friction.stick_stiffness
-        self.ct = config.friction.stick_damping
-        self.backlash = config.backlash
         self.b2 = config.backlash**2
-        self.k_wall = config.lateral_stiffness
-        self.hole_depth = config.hole_depth
-        self.k_tilt = config.tilt_stiffness
-        self.c_tilt = config.tilt_damping
-        self.face_radius = config.face_radius
         self.step = None if config.surface_step is None else SurfaceStep(config.surface_step)
         self.anchor = [0.0, 0.0]  # stick point, tangential object coordinates [m]
         self.anchor_torsion = 0.0  # stick angle about the normal [rad]
@@ -144,7 +135,8 @@ class Contact:
             h, slope = step.height_and_slope(rx if along_x else ry)
             pen += h
         self.penetration = pen
-        wall = self.kind == "form_fit" and pen > -self.hole_depth and rx * rx + ry * ry > self.b2
+        cfg = self.config
+        wall = self.kind == "form_fit" and pen > -cfg.hole_depth and rx * rx + ry * ry > self.b2
         if pen <= 0.0 and not wall:
             self.anchor[0], self.anchor[1] = rx, ry
             self.in_contact = False
@@ -157,7 +149,7 @@ class Contact:
             vz += slope * (vx if along_x else vy)
         fx = fy = fn = 0.0
         if pen > 0.0:
-            fn = self.k * pen + self.c * vz
+            fn = cfg.stiffness * pen + cfg.damping * vz
         if fn > 0.0:
             fx, fy = self._friction(rx, ry, vx, vy, fn)
             if slope != 0.0:  # the sloped surface pushes the tool back along u
@@ -192,39 +184,44 @@ class Contact:
         self, rx: float, ry: float, vx: float, vy: float, fn: float
     ) -> tuple[float, float]:
         anchor = self.anchor
-        fx = -self.kt * (rx - anchor[0]) - self.ct * vx
-        fy = -self.kt * (ry - anchor[1]) - self.ct * vy
-        limit = self.mu * fn
+        friction = self.config.friction
+        kt, ct = friction.stick_stiffness, friction.stick_damping
+        fx = -kt * (rx - anchor[0]) - ct * vx
+        fy = -kt * (ry - anchor[1]) - ct * vy
+        limit = friction.coefficient * fn
         norm = math.hypot(fx, fy)
         if norm > limit:  # slip: the stick point follows so that the spring carries μ f_n
             scale = limit / norm
             fx *= scale
             fy *= scale
-            anchor[0] = rx + fx / self.kt
-            anchor[1] = ry + fy / self.kt
+            anchor[0] = rx + fx / kt
+            anchor[1] = ry + fy / kt
         return fx, fy
 
     def _wall(self, rx: float, ry: float, vx: float, vy: float) -> tuple[float, float]:
         """Form fit: the hole wall pushes back beyond the radial play (backlash)."""
+        cfg = self.config
         r = math.hypot(rx, ry)
         ux, uy = rx / r, ry / r
-        f = self.k_wall * (r - self.backlash) + self.c * (vx * ux + vy * uy)
+        f = cfg.lateral_stiffness * (r - cfg.backlash) + cfg.damping * (vx * ux + vy * uy)
         f = f if f > 0.0 else 0.0
         return -f * ux, -f * uy
 
     def _face(self, R_rel: np.ndarray, w_rel: np.ndarray, fn: float) -> np.ndarray:
         """Full contact: tilt springs limited by the pressed face, torsion by its friction."""
+        cfg = self.config
+        k_tilt, c_tilt = cfg.tilt_stiffness, cfg.tilt_damping
         theta = pin.log3(R_rel)
-        tilt = -self.k_tilt * theta[:2] - self.c_tilt * w_rel[:2]
-        tilt_limit = fn * self.face_radius  # beyond it the face lifts at one edge
+        tilt = -k_tilt * theta[:2] - c_tilt * w_rel[:2]
+        tilt_limit = fn * cfg.face_radius  # beyond it the face lifts at one edge
         norm = math.hypot(tilt[0], tilt[1])
         if norm > tilt_limit:
             tilt *= tilt_limit / norm
-        torsion = -self.k_tilt * (theta[2] - self.anchor_torsion) - self.c_tilt * w_rel[2]
-        torsion_limit = self.mu * fn * self.face_radius * 2.0 / 3.0  # uniform pressure disc
+        torsion = -k_tilt * (theta[2] - self.anchor_torsion) - c_tilt * w_rel[2]
+        torsion_limit = cfg.friction.coefficient * fn * cfg.face_radius * 2.0 / 3.0  # uniform disc
         if abs(torsion) > torsion_limit:
             torsion = math.copysign(torsion_limit, torsion)
-            self.anchor_torsion = theta[2] + torsion / self.k_tilt
+            self.anchor_torsion = theta[2] + torsion / k_tilt
         return np.array([tilt[0], tilt[1], torsion])
 
     def energy(self, p_tip: np.ndarray, R_tip: np.ndarray) -> float:
@@ -234,18 +231,19 @@ class Contact:
         rx, ry, pen = (self.obj.Rt @ (p_tip - self.obj.position)).tolist()
         if self.step is not None:
             pen += self.step.height_and_slope(rx if self.step.axis == 0 else ry)[0]
+        cfg = self.config
         e = 0.0
         if pen > 0.0:
-            e += 0.5 * self.k * pen**2
+            e += 0.5 * cfg.stiffness * pen**2
             if self.in_contact:
                 ux, uy = rx - self.anchor[0], ry - self.anchor[1]
-                e += 0.5 * self.kt * (ux * ux + uy * uy)
+                e += 0.5 * cfg.friction.stick_stiffness * (ux * ux + uy * uy)
         if self.kind == "form_fit":
             r = math.hypot(rx, ry)
-            if r > self.backlash:
-                e += 0.5 * self.k_wall * (r - self.backlash) ** 2
+            if r > cfg.backlash:
+                e += 0.5 * cfg.lateral_stiffness * (r - cfg.backlash) ** 2
         if self.kind == "full" and self.in_contact:
             theta = pin.log3(self.obj.Rt @ R_tip)
-            e += 0.5 * self.k_tilt * float(theta[:2] @ theta[:2])
-            e += 0.5 * self.k_tilt * (theta[2] - self.anchor_torsion) ** 2
+            e += 0.5 * cfg.tilt_stiffness * float(theta[:2] @ theta[:2])
+            e += 0.5 * cfg.tilt_stiffness * (theta[2] - self.anchor_torsion) ** 2
         return e

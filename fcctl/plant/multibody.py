@@ -8,8 +8,9 @@ J_δ = diag(R, Jlog₃(R)). The reaction on the flange comes out of the multibod
 (`pin.aba` on the whole tree), so the arm feels the tool's weight and oscillation.
 
 Integration is semi-implicit (symplectic) Euler at `plant.step / plant.substeps`, in the
-compiled engine (`fcctl/_sim.cpp`, Pinocchio's C++ algorithms, one call per interface period) or
-in `PythonEngine`, its reference in Python; tests/plant/test_engines.py holds them together.
+compiled engine (`fcctl/csrc/plant.cpp`, Pinocchio's C++ algorithms, one call per interface
+period) or in `PythonEngine`, its reference in Python; tests/plant/test_engines.py holds them
+together.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from typing import Any, Protocol
 import numpy as np
 import pinocchio as pin
 
-from fcctl.compiled import kernels, model_joints
+from fcctl.compiled import engine_in_use, kernels, model_joints
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import SimulationError
 from fcctl.linalg import solve
@@ -78,7 +79,7 @@ def build_plant_model(
 
 class PythonEngine:
     """The reference integrator, in Python around Pinocchio: the physics of the compiled engine
-    (`fcctl/_sim.cpp`) written out readably, and the tests' yardstick for it.
+    (`fcctl/csrc/plant.cpp`) written out readably, and the tests' yardstick for it.
 
     State q, v of the plant model; `step` advances one plant step, `advance` the servo and the
     plant over (part of) an interface period, recording each step's beginning.
@@ -295,12 +296,13 @@ def compiled_engine(
     D: np.ndarray,
     config: ExperimentConfig,
     obj: ObjectState,
-    contact: Contact,
 ) -> Any:
-    """The compiled engine for the same model, contact and object (fcctl/_sim.cpp)."""
+    """The compiled engine for the same model, contact and object (fcctl/csrc/plant.hpp).
+
+    It reads its parameters from the configuration sections themselves, field by field
+    (fcctl/csrc/config.hpp), and the object's start frame from `obj`.
+    """
     tcp = model.frames[ids.tcp_frame]
-    step = contact.step
-    profile = obj.profile
     return kernels().Plant(
         joints=model_joints(model),
         gravity=np.asarray(model.gravity.linear),
@@ -310,50 +312,10 @@ def compiled_engine(
         n_arm=ids.n_arm,
         K=K,
         D=D,
-        step=config.plant.step,
-        substeps=config.plant.substeps,
+        plant=config.plant,
         ideal=config.robot.mode == "ideal",
-        contact={
-            "kind": contact.kind,
-            "k": contact.k,
-            "c": contact.c,
-            "mu": contact.mu,
-            "kt": contact.kt,
-            "ct": contact.ct,
-            "backlash": contact.backlash,
-            "k_wall": contact.k_wall,
-            "hole_depth": contact.hole_depth,
-            "k_tilt": contact.k_tilt,
-            "c_tilt": contact.c_tilt,
-            "face_radius": contact.face_radius,
-            "step": None
-            if step is None
-            else {
-                "height": step.height,
-                "start": step.start,
-                "width": step.width,
-                "axis": step.axis,
-            },
-        },
-        object={
-            "R": obj.R,
-            "origin0": obj.origin0,
-            "velocity_object": np.array((obj.cx, obj.cy, obj.cz)),
-            "quaternion": obj.quaternion,
-            "profile": None
-            if profile is None
-            else {
-                "start": profile.start,
-                "ramp": profile.ramp,
-                "stop_and_go": profile.stop_and_go,
-                "run": profile.run,
-                "cycle": profile.cycle,
-                "per_cycle": profile.per_cycle,
-            },
-            "stiffness": obj.stiffness,
-            "damping": obj.damping,
-            "mass": obj.mass,
-        },
+        contact=config.contact,
+        object_frame=obj,
     )
 
 
@@ -361,8 +323,9 @@ class Plant:
     """State and integration of the ground truth. The controller never reads this.
 
     The integration runs in one of two engines with the same physics (`plant.engine`):
-    `compiled` (fcctl/_sim.cpp, the default) or `python` (`PythonEngine`, the
-    reference). State q, v are the engine's arrays (views: write into them, do not rebind).
+    `compiled` (fcctl/csrc/plant.cpp, the default; the Python one where it is not built, see
+    fcctl.compiled.engine_in_use) or `python` (`PythonEngine`, the reference). State q, v are
+    the engine's arrays (views: write into them, do not rebind).
     """
 
     def __init__(
@@ -381,10 +344,10 @@ class Plant:
         self.D = np.diag(np.array(config.sensor.damping_diagonal, dtype=float))
         self.ideal = config.robot.mode == "ideal"
         obj = ObjectState(config.contact, T_w_o)
-        contact = Contact(config.contact, obj)
-        self.engine_name = config.plant.engine
+        self.engine_name = engine_in_use(config.plant.engine)
         self.engine: Any
-        if config.plant.engine == "python":
+        if self.engine_name == "python":
+            contact = Contact(config.contact, obj)
             self.engine = PythonEngine(
                 self.model,
                 self.ids,
@@ -396,9 +359,7 @@ class Plant:
                 contact,
             )
         else:
-            self.engine = compiled_engine(
-                self.model, self.ids, self.K, self.D, config, obj, contact
-            )
+            self.engine = compiled_engine(self.model, self.ids, self.K, self.D, config, obj)
         self.limit = np.array(config.sensor.range) * config.plant.max_deflection_factor
 
     # --- set-up -------------------------------------------------------------------------
@@ -425,10 +386,7 @@ class Plant:
     def bind(self, servo: JointServoLike, record: PlantRateRecord, record_object: bool) -> None:
         """Let `advance` run this servo and write into this record's plant-rate arrays."""
         engine = self.engine
-        if isinstance(engine, PythonEngine):
-            engine.bind_servo(servo)
-        else:
-            engine.bind_servo(servo.kp, servo.kd, servo.ki, servo.integral, servo.step)
+        engine.bind_servo(servo)
         engine.bind_record(
             record.joint_position,
             record.joint_velocity,

@@ -1,7 +1,8 @@
 """Shapes of the object in time and space: the conveyor's speed profile and a surface step.
 
 Both are evaluated once per plant step on Python floats (numpy's per-call overhead would
-dominate at 1 kHz).
+dominate at 1 kHz), with the parameters of their configuration sections, as their compiled
+twins in fcctl/csrc/plant.cpp.
 """
 
 from __future__ import annotations
@@ -20,46 +21,46 @@ class ConveyorProfile:
     """
 
     def __init__(self, config: ConveyorConfig) -> None:
-        self.start = config.start
-        self.ramp = config.ramp_duration
+        self.config = config
         self.stop_and_go = config.profile == "stop_and_go"
-        self.run = config.run_duration
         self.cycle = config.run_duration + config.stop_duration
         self.per_cycle = config.run_duration - config.ramp_duration  # distance of one run
 
     def speed(self, t: float) -> float:
         """σ(t), the fraction of full speed [-]."""
-        tau = t - self.start
+        cfg = self.config
+        tau = t - cfg.start
         if tau <= 0.0:
             return 0.0
-        r = self.ramp
+        r, run = cfg.ramp_duration, cfg.run_duration
         if not self.stop_and_go:
             return 1.0 if r == 0.0 or tau >= r else minimum_jerk(tau / r)
         tau %= self.cycle
-        if tau >= self.run:
+        if tau >= run:
             return 0.0
         if r > 0.0 and tau < r:
             return minimum_jerk(tau / r)
-        if r > 0.0 and tau > self.run - r:
-            return minimum_jerk((self.run - tau) / r)
+        if r > 0.0 and tau > run - r:
+            return minimum_jerk((run - tau) / r)
         return 1.0
 
     def distance(self, t: float) -> float:
         """∫₀ᵗ σ dt [s]."""
-        tau = t - self.start
+        cfg = self.config
+        tau = t - cfg.start
         if tau <= 0.0:
             return 0.0
-        r = self.ramp
+        r, run = cfg.ramp_duration, cfg.run_duration
         if not self.stop_and_go:
             return tau - 0.5 * r if r == 0.0 or tau >= r else r * minimum_jerk_integral(tau / r)
         cycles, tau = divmod(tau, self.cycle)
         covered = cycles * self.per_cycle
-        if tau >= self.run:
+        if tau >= run:
             return covered + self.per_cycle
         if r > 0.0 and tau < r:
             return covered + r * minimum_jerk_integral(tau / r)
-        if r > 0.0 and tau > self.run - r:  # the slow-down mirrors the speed-up
-            return covered + self.per_cycle - r * minimum_jerk_integral((self.run - tau) / r)
+        if r > 0.0 and tau > run - r:  # the slow-down mirrors the speed-up
+            return covered + self.per_cycle - r * minimum_jerk_integral((run - tau) / r)
         return covered + 0.5 * r + (tau - r)
 
 
@@ -69,16 +70,16 @@ class SurfaceStep:
     """
 
     def __init__(self, config: SurfaceStepConfig) -> None:
-        self.height = config.height
-        self.start = config.position
-        self.width = config.width
+        self.config = config
         self.axis = 0 if config.axis == "x" else 1
 
     def height_and_slope(self, u: float) -> tuple[float, float]:
         """h(u) [m] and dh/du [-]."""
-        s = (u - self.start) / self.width
+        cfg = self.config
+        height, width = cfg.height, cfg.width
+        s = (u - cfg.position) / width
         if s <= 0.0:
             return 0.0, 0.0
         if s >= 1.0:
-            return self.height, 0.0
-        return self.height * s * s * (3.0 - 2.0 * s), self.height * 6.0 * s * (1.0 - s) / self.width
+            return height, 0.0
+        return height * s * s * (3.0 - 2.0 * s), height * 6.0 * s * (1.0 - s) / width

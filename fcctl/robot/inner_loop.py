@@ -22,7 +22,7 @@ from typing import Protocol, overload
 import numpy as np
 import pinocchio as pin
 
-from fcctl.compiled import kernels, model_joints
+from fcctl.compiled import engine_in_use, kernels, model_joints
 from fcctl.config.models import ExperimentConfig
 from fcctl.linalg import solve
 from fcctl.robot.arm import ArmKinematics, MountGeometry
@@ -251,7 +251,7 @@ def compiled_robot_kernel(
     steps: int,
     q0: np.ndarray,
 ) -> RobotKernel:
-    """The compiled kernel for the same arm, payload model and servo (fcctl/_sim.cpp)."""
+    """The compiled kernel for the same arm, payload model and servo (fcctl/csrc/robot.hpp)."""
     arm, payload = kinematics.model, servo.model
     robot: RobotKernel = kernels().Robot(
         arm=model_joints(arm),
@@ -261,9 +261,7 @@ def compiled_robot_kernel(
         payload_armature=np.asarray(payload.armature, dtype=float),
         joint=kinematics.joint_id,
         T_j_a=np.asarray(kinematics.T_j_a.homogeneous),
-        kp=servo.kp,
-        kd=servo.kd,
-        feedforward=servo.feedforward,
+        servo=servo,
         period=period,
         step=step,
         steps=steps,
@@ -299,7 +297,8 @@ class InnerLoop:
         # The servo steps of one interface period, planned at each tick by the kernel.
         self.step = config.plant.step
         self.steps_per_tick = round(self.period / self.step)
-        make = PythonRobotKernel if config.plant.engine == "python" else compiled_robot_kernel
+        compiled = engine_in_use(config.plant.engine) == "compiled"
+        make = compiled_robot_kernel if compiled else PythonRobotKernel
         self.kernel: RobotKernel = make(
             kinematics, servo, self.period, self.step, self.steps_per_tick, self.q_last_target
         )

@@ -88,14 +88,11 @@ def test_phi0_against_the_exact_transforms_for_a_general_set_up(seed: int) -> No
     assert errors[1] < errors[0] / 5 and errors[2] < errors[1] / 5
 
 
-ENGINES = ("python", "compiled")
-
-
-def _detector(engine: str = "python", **changes: object) -> PointSurfaceDetector:
+def _detector(**changes: object) -> PointSurfaceDetector:
     K = np.diag([1.95e6, 1.05e6, 1.05e6, 3.643e4, 3.629e4, 3.629e4])
     C_a = tcp_compliance(np.linalg.inv(K), pin.SE3(np.eye(3), np.array([0.35, 0.0, 0.2])))
     config = DetectionConfig(**changes)  # type: ignore[arg-type]
-    return PointSurfaceDetector(config, C_a, np.full(3, 0.8), 0.01, engine)
+    return PointSurfaceDetector(config, C_a, np.full(3, 0.8), 0.01)
 
 
 def _point_contact_reading(detector: PointSurfaceDetector) -> tuple[np.ndarray, ...]:
@@ -104,10 +101,9 @@ def _point_contact_reading(detector: PointSurfaceDetector) -> tuple[np.ndarray, 
     return np.array([0.0, 0.0, 100.0, 0.0, 0.0, 0.0]), p, phi
 
 
-@pytest.mark.parametrize("engine", ENGINES)
-def test_point_surface_contact_is_detected(engine: str) -> None:
+def test_point_surface_contact_is_detected() -> None:
     """No torque and ᵃφ_a' = φ0, with the surface orientation never read: δ = 1."""
-    detector = _detector(engine)
+    detector = _detector()
     wrench, p, phi = _point_contact_reading(detector)
     for _ in range(200):
         result = detector.update(wrench, p, phi, np.zeros(3))
@@ -116,14 +112,13 @@ def test_point_surface_contact_is_detected(engine: str) -> None:
     assert result.object_rotation_std > 0.04  # still the uncertainty of the first touch
 
 
-@pytest.mark.parametrize("engine", ENGINES)
-def test_full_contact_with_a_small_torque_is_not_taken_for_point_contact(engine: str) -> None:
+def test_full_contact_with_a_small_torque_is_not_taken_for_point_contact() -> None:
     """A clear torque: condition 1 fails and the tcp orientation is read as the surface's;
     once aligned, the torque is small again, but the estimate is certain and agrees with the
     tcp: condition 2 keeps δ at 0. Without condition 2, δ would return to 1."""
     surface = np.array([0.0, 0.002, 0.0])
     for check, expected in ((True, 0.0), (False, 1.0)):
-        detector = _detector(engine, orientation_check=check)
+        detector = _detector(orientation_check=check)
         wrench, p, phi = _point_contact_reading(detector)
         torque = np.array([0.0, 0.0, 100.0, 0.0, 12.0, 0.0])
         for _ in range(100):
@@ -135,11 +130,10 @@ def test_full_contact_with_a_small_torque_is_not_taken_for_point_contact(engine:
         assert result.delta == expected
 
 
-@pytest.mark.parametrize("engine", ENGINES)
-def test_the_ringing_after_an_impact_is_no_reading_of_the_surface(engine: str) -> None:
+def test_the_ringing_after_an_impact_is_no_reading_of_the_surface() -> None:
     """A torque that swings from cycle to cycle (the tool ringing) leaves the estimate
     uncertain, so point contact is still assumed afterwards."""
-    detector = _detector(engine)
+    detector = _detector()
     wrench, p, phi = _point_contact_reading(detector)
     for k in range(30):
         ringing = wrench.copy()
@@ -175,43 +169,6 @@ def test_the_surface_filter_is_filterpys_kalman_filter_on_the_same_model() -> No
         np.testing.assert_allclose(np.diag(reference.P), scalar.p, rtol=1e-9)
         assert np.allclose(reference.P, np.eye(3) * scalar.p, rtol=1e-9, atol=0.0)
     assert scalar.std == pytest.approx(math.sqrt(float(reference.P[0, 0])), rel=1e-9)
-
-
-@pytest.mark.parametrize("orientation_check", [True, False])
-def test_the_compiled_detector_is_the_python_detector(orientation_check: bool) -> None:
-    """Both detectors on the same 600 cycles: free tool, point contact, full contact with a
-    clear torque, ringing, a rotation outside φ1, readings near every ramp's ends. Every
-    output agrees to rounding at every cycle, the branches (δ = 0, 1 or between) alike."""
-    config: dict[str, object] = {"orientation_check": orientation_check}
-    python, compiled = _detector("python", **config), _detector("compiled", **config)
-    assert compiled.kernel is not None and python.kernel is None
-    rng = np.random.default_rng(8)
-    wrench, p, phi = _point_contact_reading(python)
-    deltas = []
-    for k in range(600):
-        w, rotation = wrench.copy(), phi.copy()
-        phase = k // 100
-        s = (k % 100) / 100.0
-        if phase == 1:  # a torque growing through the band of condition 1 (2.4 to 4.8 N m)
-            w[3:] = 7.0 * s * np.array([0.6, -0.8, 0.0]) + 0.2 * rng.normal(size=3)
-        elif phase == 2:  # full contact: torque through the reading's ramp, steps through
-            w[4] = 3.0 + 9.0 * s + rng.uniform(-1.5, 1.5)  # the quasi-static one
-        elif phase == 3:  # ringing
-            w[4] = 40.0 * (-1) ** k * np.exp(-(k - 300) / 30)
-        elif phase == 4:  # rotation outside and inside the band φ1
-            rotation = phi + rng.normal(scale=3e-4, size=3)
-        reference = rng.normal(scale=2e-3, size=3)
-        a = python.update(w, p, rotation, reference)
-        b = compiled.update(w, p, rotation, reference)
-        for field in ("delta", "condition_torque", "condition_orientation", "rotation_error"):
-            assert getattr(b, field) == pytest.approx(getattr(a, field), rel=1e-12, abs=1e-15)
-        np.testing.assert_allclose(b.phi0, a.phi0, rtol=1e-12, atol=1e-18)
-        np.testing.assert_allclose(b.object_rotation, a.object_rotation, rtol=1e-12, atol=1e-18)
-        assert b.object_rotation_std == pytest.approx(a.object_rotation_std, rel=1e-12)
-        deltas.append(a.delta)
-    # The sequence reached every kind of outcome.
-    assert min(deltas) == 0.0 and max(deltas) == 1.0
-    assert any(0.0 < d < 1.0 for d in deltas)
 
 
 DP = np.array([3e-3, 1e-3, 4e-4])  # xd − xr [m]

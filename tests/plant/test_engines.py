@@ -3,14 +3,19 @@ step and over whole closed-loop runs; and its guards against bad input."""
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
+from fcctl.compiled import model_joints
 from fcctl.config import load_experiment
 from fcctl.config.loader import shipped_configs
 from fcctl.experiment.runner import Setup, run_stage
+from fcctl.plant.contact import ObjectState
 from fcctl.plant.multibody import PythonEngine
+from fcctl.robot.inner_loop import PythonRobotKernel
 
 QUIET = ["sensor.noise_std=[0,0,0,0,0,0]", "sensor.quantization=[0,0,0,0,0,0]"]
 #: Start at the goal pose, the tip on the surface (tcp z = sensor z = world x into the
@@ -146,7 +151,7 @@ def test_the_record_must_be_written_in_place() -> None:
             good, good, good, good, np.zeros((10, 7)), good, np.zeros((10, 7), dtype=np.float32)
         )
     engine.bind_record(good, good, good, good, np.zeros((10, 7)), good, None)
-    engine.bind_servo(setup.servo.kp, setup.servo.kd, setup.servo.ki, setup.servo.integral, 1e-3)
+    engine.bind_servo(setup.servo)
     plan = np.zeros((11, 3, 6))
     with pytest.raises(ValueError, match="record array joint_position has the wrong shape"):
         engine.advance(5, 10, np.zeros((10, 6)), plan)  # rows 5..14 of a 10-row record
@@ -183,9 +188,55 @@ def test_a_joint_type_the_compiled_engine_lacks_is_named() -> None:
             0,
             setup.plant.K,
             setup.plant.D,
-            1e-3,
-            1,
+            setup.config.plant,
             False,
-            {},
-            {},
+            setup.config.contact,
+            ObjectState(setup.config.contact, setup.T_w_o),
         )
+
+
+def test_the_compiled_engine_reads_the_configuration_sections_by_field_name() -> None:
+    """The kernels take the pydantic sections as they are; a section without a field they
+    read is refused with the field's name (no silent default)."""
+    from fcctl import _sim
+
+    setup = Setup(load_experiment(None).config)
+    plant, contact = setup.plant, setup.config.contact
+    arguments = {
+        "joints": model_joints(plant.model),
+        "gravity": np.asarray(plant.model.gravity.linear),
+        "armature": np.asarray(plant.model.armature, dtype=float),
+        "tcp_joint": int(plant.model.frames[plant.ids.tcp_frame].parentJoint),
+        "tcp_placement": plant.model.frames[plant.ids.tcp_frame].placement.homogeneous,
+        "n_arm": plant.ids.n_arm,
+        "K": plant.K,
+        "D": plant.D,
+        "plant": setup.config.plant,
+        "ideal": False,
+        "contact": contact,
+        "object_frame": ObjectState(contact, setup.T_w_o),
+    }
+    _sim.Plant(**arguments)
+    lacking = SimpleNamespace(**{**dict(contact), "friction": SimpleNamespace(coefficient=0.1)})
+    with pytest.raises(ValueError, match="has no field 'stick_stiffness'"):
+        _sim.Plant(**{**arguments, "contact": lacking})
+
+
+def test_without_the_compiled_kernels_the_python_engine_runs_and_says_so_once(
+    monkeypatch,
+) -> None:
+    """A missing compiled module: `plant.engine: compiled` builds the Python plant and robot
+    kernel, with one KernelsMissingWarning per process however many plants are built."""
+    import fcctl.compiled
+
+    monkeypatch.setattr(fcctl.compiled, "_import", lambda: (None, "fcctl._sim is not built"))
+    monkeypatch.setattr(fcctl.compiled, "_warned", False)
+    config = load_experiment(None).config
+    assert config.plant.engine == "compiled"
+    with pytest.warns(fcctl.compiled.KernelsMissingWarning, match="Python plant") as caught:
+        setups = [Setup(config), Setup(config)]
+    assert len(caught) == 1
+    for setup in setups:
+        assert isinstance(setup.plant.engine, PythonEngine)
+        assert isinstance(setup.inner.kernel, PythonRobotKernel)
+    assert fcctl.compiled.engine_status() == ("python", "fcctl._sim is not built")

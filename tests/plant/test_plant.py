@@ -1,4 +1,5 @@
-"""The ground-truth plant: statics of the sensor spring, step convergence, passivity."""
+"""The ground-truth plant: statics of the sensor spring, step convergence, passivity, the
+friction cone."""
 
 from __future__ import annotations
 
@@ -83,6 +84,14 @@ def test_halving_the_step_changes_the_steady_contact_force_by_under_one_percent(
 def _drop(dissipative: bool, substeps: int, engine: str) -> np.ndarray:
     """Energy over a passive drop of the tool onto a surface under its tip (ideal robot holds
     still): the tool starts 3 mm up on its springs, falls, bounces and slides sideways."""
+    return _drop_run(dissipative, substeps, engine)[0]
+
+
+def _drop_run(
+    dissipative: bool, substeps: int, engine: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, Setup]:
+    """The drop of `_drop`: energy change, deflection at each step's beginning and the contact
+    wrench on the tool (world), per plant step."""
     damping = "[1000, 800, 800, 30, 40, 40]" if dissipative else "[0, 0, 0, 0, 0, 0]"
     loaded = load_experiment(
         None,
@@ -107,14 +116,16 @@ def _drop(dissipative: bool, substeps: int, engine: str) -> np.ndarray:
     plant.q[n] -= 3e-3  # lift the tool (sensor x points down)
     plant.v[n + 1] = 0.05  # and give it a sideways velocity
     hold = np.stack((setup.q0, np.zeros(6), np.zeros(6)))
-    energy = []
+    energy, deflection, wrench = [], [], []
     touches = 0
     for _ in range(400):
         plant.step(np.zeros(6), hold)
         touches += plant.in_contact
         energy.append(plant.energy())
+        deflection.append(plant.step_deflection.copy())
+        wrench.append(plant.contact_wrench_world.copy())
     assert touches > 10
-    return np.array(energy) - energy[0]
+    return np.array(energy) - energy[0], np.array(deflection), np.array(wrench), setup
 
 
 @ENGINES
@@ -128,3 +139,30 @@ def test_a_passive_drop_creates_no_energy(engine) -> None:
     dissipative = _drop(True, 8, engine)
     assert dissipative.max() <= swing_h2
     assert dissipative[-1] < -10 * swing_h2
+
+
+@ENGINES
+def test_the_friction_force_stays_in_the_cone_and_reaches_it_when_sliding(engine) -> None:
+    """The tool lands with a sideways velocity: the tangential contact force never exceeds
+    μ f_n (to rounding), and the slide brings it onto the cone's surface."""
+    _, _, wrench, setup = _drop_run(True, 8, engine)
+    normal = setup.T_w_o.rotation[:, 2]  # into the object: the force on the tool is along −n
+    f_n = -wrench[:, :3] @ normal
+    tangential = np.linalg.norm(wrench[:, :3] + np.outer(f_n, normal), axis=1)
+    pressed = f_n > 1.0
+    assert pressed.sum() > 10
+    ratio = tangential[pressed] / f_n[pressed]
+    mu = setup.config.contact.friction.coefficient
+    assert ratio.max() <= mu * (1 + 1e-9)
+    assert ratio.max() > 0.99 * mu  # it did slide
+
+
+@ENGINES
+def test_the_transient_converges_with_the_step(engine) -> None:
+    """The bouncing, sliding drop (a transient, not a steady state; frictionless, so that no
+    stick-slip switch breaks the smoothness) at h and h/2 against h/8: the deflection history
+    converges at first order, as semi-implicit Euler should."""
+    runs = {n: _drop_run(False, n, engine)[1] for n in (4, 8, 32)}
+    error_h = np.abs(runs[4] - runs[32]).max()
+    error_h2 = np.abs(runs[8] - runs[32]).max()
+    assert error_h2 < 0.6 * error_h

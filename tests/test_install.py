@@ -1,0 +1,102 @@
+"""fcctl installs where no C++ compiler exists, and then runs its Python plant, saying so.
+
+A fresh virtual environment sees this environment's packages (the dependencies, pip,
+setuptools and pybind11: nothing is downloaded) and gets fcctl installed from a copy of the
+repository, with CC and CXX pointing at a program that fails. The install must succeed without
+the compiled kernels, and the main job must run on the Python plant and say so once.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import venv
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+#: What a copy of the repository leaves out: built and generated files, environments, runs.
+NOT_COPIED = shutil.ignore_patterns(
+    ".git",
+    ".venv",
+    ".v",
+    "build",
+    "runs",
+    "*.egg-info",
+    "__pycache__",
+    "*.so",
+    ".hypothesis",
+    ".mypy_cache",
+    ".ruff_cache",
+    ".pytest_cache",
+)
+
+
+def _environment(tmp_path: Path) -> tuple[Path, dict[str, str]]:
+    """A venv whose site-packages also reads this environment's, and an environment for its
+    processes in which every compiler fails."""
+    prefix = tmp_path / "venv"
+    venv.create(prefix, with_pip=False)  # pip, setuptools, pybind11 come from this environment
+    python = prefix / "bin" / "python"
+    purelib = subprocess.run(
+        [python, "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.strip()
+    # Only site directories: neither the working directory nor this checkout (PYTHONPATH).
+    seen = [entry for entry in sys.path if "site-packages" in entry and Path(entry).is_dir()]
+    (Path(purelib) / "outer_environment.pth").write_text("\n".join(seen) + "\n")
+    failing = tmp_path / "no-compiler"
+    failing.write_text("#!/bin/sh\necho 'no compiler here' >&2\nexit 1\n")
+    failing.chmod(0o755)
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    env.update(CC=str(failing), CXX=str(failing), PATH=f"{prefix / 'bin'}:{env['PATH']}")
+    return prefix, env
+
+
+@pytest.mark.slow
+def test_without_a_compiler_fcctl_installs_and_runs_the_python_plant(tmp_path: Path) -> None:
+    source = tmp_path / "fcctl"
+    shutil.copytree(REPO, source, ignore=NOT_COPIED)
+    prefix, env = _environment(tmp_path)
+    python = str(prefix / "bin" / "python")
+    install = subprocess.run(
+        [python, "-m", "pip", "install", "--no-deps", "--no-build-isolation", "-v", "-e", source],
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    assert install.returncode == 0, install.stdout[-3000:] + install.stderr[-3000:]
+    assert "no compiler here" in install.stdout + install.stderr  # the build did try
+    probe = "import fcctl, importlib.util as u; print(fcctl.__file__, u.find_spec('fcctl._sim'))"
+    where = subprocess.run(
+        [python, "-c", probe],
+        env=env,
+        cwd=tmp_path,
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.split()
+    assert Path(where[0]).is_relative_to(source)  # this install, not another fcctl
+    assert where[1] == "None"  # no compiled module
+
+    fcctl = str(prefix / "bin" / "fcctl")
+    version = subprocess.run(
+        [fcctl, "--version"], env=env, cwd=tmp_path, capture_output=True, text=True
+    )
+    assert version.returncode == 0, version.stderr
+    assert "plant engine: python (fcctl._sim is not built" in version.stdout
+
+    run = subprocess.run(
+        [fcctl, "simulate", "--out", "run"], env=env, cwd=tmp_path, capture_output=True, text=True
+    )
+    assert run.returncode == 0, run.stderr[-3000:]
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["status"] == "complete"
+    assert run.stderr.count("Python plant") == 1, run.stderr
+    assert "warning: fcctl runs the Python plant" in run.stderr
