@@ -61,9 +61,11 @@ def _environment(tmp_path: Path) -> tuple[Path, dict[str, str]]:
 
 @pytest.mark.slow
 def test_without_a_compiler_fcctl_installs_and_runs_the_python_plant(tmp_path: Path) -> None:
-    source = tmp_path / "fcctl"
+    source = tmp_path / "repository"
     shutil.copytree(REPO, source, ignore=NOT_COPIED)
     prefix, env = _environment(tmp_path)
+    work = tmp_path / "work"  # a directory of its own: no `fcctl` in it to import from
+    work.mkdir()
     python = str(prefix / "bin" / "python")
     install = subprocess.run(
         [python, "-m", "pip", "install", "--no-deps", "--no-build-isolation", "-v", "-e", source],
@@ -77,7 +79,7 @@ def test_without_a_compiler_fcctl_installs_and_runs_the_python_plant(tmp_path: P
     where = subprocess.run(
         [python, "-c", probe],
         env=env,
-        cwd=tmp_path,
+        cwd=work,
         check=True,
         capture_output=True,
         text=True,
@@ -87,16 +89,16 @@ def test_without_a_compiler_fcctl_installs_and_runs_the_python_plant(tmp_path: P
 
     fcctl = str(prefix / "bin" / "fcctl")
     version = subprocess.run(
-        [fcctl, "--version"], env=env, cwd=tmp_path, capture_output=True, text=True
+        [fcctl, "--version"], env=env, cwd=work, capture_output=True, text=True
     )
     assert version.returncode == 0, version.stderr
     assert "plant engine: python (fcctl._sim is not built" in version.stdout
 
     run = subprocess.run(
-        [fcctl, "simulate", "--out", "run"], env=env, cwd=tmp_path, capture_output=True, text=True
+        [fcctl, "simulate", "--out", "run"], env=env, cwd=work, capture_output=True, text=True
     )
     assert run.returncode == 0, run.stderr[-3000:]
-    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    summary = json.loads((work / "run" / "summary.json").read_text())
     assert summary["status"] == "complete"
     assert run.stderr.count("Python plant") == 1, run.stderr
     assert "warning: fcctl runs the Python plant" in run.stderr
