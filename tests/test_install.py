@@ -16,8 +16,6 @@ import sys
 import venv
 from pathlib import Path
 
-import pytest
-
 REPO = Path(__file__).resolve().parents[1]
 #: What a copy of the repository leaves out: built and generated files, environments, runs.
 NOT_COPIED = shutil.ignore_patterns(
@@ -59,7 +57,6 @@ def _environment(tmp_path: Path) -> tuple[Path, dict[str, str]]:
     return prefix, env
 
 
-@pytest.mark.slow
 def test_without_a_compiler_fcctl_installs_and_runs_the_python_plant(tmp_path: Path) -> None:
     source = tmp_path / "repository"
     shutil.copytree(REPO, source, ignore=NOT_COPIED)
