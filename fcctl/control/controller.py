@@ -143,7 +143,6 @@ class ForceController:
                 K_s, np.array(sensor.noise_std), np.array(sensor.quantization), mount.T_s_a
             ),
             period,
-            config.plant.engine,
         )
         force = self.ramp.goal[:3]
         norm = float(np.linalg.norm(force))
