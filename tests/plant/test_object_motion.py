@@ -1,4 +1,4 @@
-"""§2 plant pieces: the conveyor's speed profiles, the surface step, the tracking sensor."""
+"""The moving object in the plant: the conveyor's speed profiles, the surface step, the tracking sensor."""
 
 from __future__ import annotations
 
