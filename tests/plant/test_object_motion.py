@@ -1,4 +1,5 @@
-"""The moving object in the plant: the conveyor's speed profiles, the surface step, the tracking sensor."""
+"""The object in the plant: the conveyor's speed profiles, the surface step, the tracking
+sensor."""
 
 from __future__ import annotations
 
