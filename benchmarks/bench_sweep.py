@@ -33,9 +33,9 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
 
-    from fcctl.config import load_experiment
-    from fcctl.config.loader import DEFAULT_EXPERIMENT, shipped_configs
+    from fcctl.config import DEFAULT_EXPERIMENT, load_experiment
     from fcctl.experiment.run_dir import measure_stage
+    from fcctl.schema.loader import shipped_configs
     from fcctl.sweep import LocalExecutor, load_sweep, run_sweep
 
     config = load_experiment(None).config

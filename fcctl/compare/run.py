@@ -26,10 +26,10 @@ from ruamel.yaml import YAMLError
 
 from fcctl.compare.spec import CompareSpec
 from fcctl.config import load_experiment
-from fcctl.config.loader import dump_yaml, read_yaml, validate
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError, Problem
 from fcctl.files import slug, write_atomic
+from fcctl.schema.loader import dump_yaml, read_yaml, validate
 from fcctl.status import COMPLETE, FAILED, INTERRUPTED, PENDING
 from fcctl.sweep.points import (
     config_file,

@@ -26,7 +26,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
-from fcctl.config.models import Model
+from fcctl.schema import Model
 from fcctl.sweep.spec import DottedPath, MetricNames, require_not_fixed, require_unique
 
 #: The signals a time-series figure can show, one panel each (fcctl.plots.time_series.SIGNALS).

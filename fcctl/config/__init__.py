@@ -10,7 +10,6 @@ from typing import Any
 from fcctl.config.controller import STAGES, Stage
 from fcctl.config.derived import resolve_derived
 from fcctl.config.experiment import ExperimentConfig
-from fcctl.config.loader import DEFAULT_EXPERIMENT
 from fcctl.schema import (
     Matrix6,
     YamlDocument,
@@ -25,7 +24,11 @@ from fcctl.schema import (
 )
 from fcctl.sensor_design import files as design_files
 
+#: The experiment of `fcctl simulate` / `fcctl validate` without a file, under `shipped_configs()`.
+DEFAULT_EXPERIMENT = "paper/point_surface.yaml"
+
 __all__ = [
+    "DEFAULT_EXPERIMENT",
     "STAGES",
     "ExperimentConfig",
     "LoadedExperiment",

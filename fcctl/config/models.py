@@ -1,11 +1,10 @@
-"""Every config model and field type under one name, for importers that want them together.
+"""Every experiment config model under one name, for importers that want them together.
 
 The models live in one module per section (`fcctl.config.robot`, `.tool`, `.sensor`,
-`.contact`, `.interface`, `.tracking`, `.controller`, `.task`, `.plant`), the field types
-shared with the other config formats in `fcctl.schema`, those of experiments only in
-`fcctl.config.common`, the whole experiment in `fcctl.config.experiment`, its
-checks across sections in `fcctl.config.checks` and derived quantities in
-`fcctl.config.derived`.
+`.contact`, `.interface`, `.tracking`, `.controller`, `.task`, `.plant`), the whole experiment
+in `fcctl.config.experiment`, its checks across sections in `fcctl.config.checks` and derived
+quantities in `fcctl.config.derived`. The field types are in `fcctl.schema` (shared with the
+other config formats) and `fcctl.config.common`.
 """
 
 from fcctl.config.checks import cross_field_problems
@@ -41,17 +40,6 @@ from fcctl.config.sensor import SensorConfig, check_stiffness_matrix
 from fcctl.config.task import ApproachConfig, MoveConfig, TaskConfig
 from fcctl.config.tool import ToolConfig
 from fcctl.config.tracking import TrackingConfig
-from fcctl.schema import (
-    Finite,
-    Matrix6,
-    Model,
-    NonNegative,
-    NonNegativeVec6,
-    Positive,
-    PositiveVec6,
-    Vec3,
-    Vec6,
-)
 
 __all__ = [
     "STAGES",
@@ -62,23 +50,16 @@ __all__ = [
     "DetectionConfig",
     "DirectConfig",
     "ExperimentConfig",
-    "Finite",
     "FrictionConfig",
     "ImpedanceConfig",
     "InterfaceConfig",
     "LoggingConfig",
-    "Matrix6",
-    "Model",
     "MoveConfig",
-    "NonNegative",
-    "NonNegativeVec6",
     "ObjectConfig",
     "PacketConfig",
     "PacketIndices",
     "PlantConfig",
     "PoseConfig",
-    "Positive",
-    "PositiveVec6",
     "Probability",
     "RobotConfig",
     "SensorConfig",
@@ -90,8 +71,6 @@ __all__ = [
     "TcpAxis",
     "ToolConfig",
     "TrackingConfig",
-    "Vec3",
-    "Vec6",
     "check_stiffness_matrix",
     "cross_field_problems",
     "horizon_from_time_constants",

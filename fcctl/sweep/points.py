@@ -23,9 +23,10 @@ from typing import Any
 from ruamel.yaml import YAML
 from ruamel.yaml.error import YAMLError
 
-from fcctl.config import LoadedExperiment, load_experiment
-from fcctl.config.loader import (
-    DEFAULT_EXPERIMENT,
+from fcctl.config import DEFAULT_EXPERIMENT, LoadedExperiment, load_experiment
+from fcctl.config.models import ExperimentConfig
+from fcctl.errors import ConfigError, Location, Problem
+from fcctl.schema.loader import (
     YamlDocument,
     dump_yaml,
     files_read_once,
@@ -33,8 +34,6 @@ from fcctl.config.loader import (
     shipped_configs,
     validate,
 )
-from fcctl.config.models import ExperimentConfig
-from fcctl.errors import ConfigError, Location, Problem
 from fcctl.sweep.spec import SweepSpec
 
 #: At most this many distinct problems are reported from the runs' validation.

@@ -28,7 +28,8 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
-from fcctl.config.models import Model, Stage
+from fcctl.config.models import Stage
+from fcctl.schema import Model
 
 DottedPath = Annotated[
     str,

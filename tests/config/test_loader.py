@@ -12,9 +12,9 @@ from pathlib import Path
 import pytest
 
 from fcctl.config import files_read_once, load_experiment, resolved_yaml
-from fcctl.config.loader import parse_yaml, validate
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError
+from fcctl.schema.loader import parse_yaml, validate
 
 
 @pytest.fixture(autouse=True, params=["fresh", "read once"])

@@ -11,11 +11,11 @@ import pytest
 
 from fcctl.compiled import model_joints
 from fcctl.config import load_experiment
-from fcctl.config.loader import shipped_configs
 from fcctl.experiment.runner import Setup, run_stage
 from fcctl.plant.contact import ObjectState
 from fcctl.plant.multibody import PythonEngine
 from fcctl.robot.inner_loop import PythonRobotKernel
+from fcctl.schema.loader import shipped_configs
 
 QUIET = ["sensor.noise_std=[0,0,0,0,0,0]", "sensor.quantization=[0,0,0,0,0,0]"]
 #: Start at the goal pose, the tip on the surface (tcp z = sensor z = world x into the

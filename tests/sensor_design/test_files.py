@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from fcctl.config import load_experiment
-from fcctl.config.loader import read_yaml
 from fcctl.errors import ConfigError
+from fcctl.schema.loader import read_yaml
 from fcctl.sensor_design import (
     design_from_file,
     stiffness_from_design_file,
