@@ -13,7 +13,8 @@ of each plant step. The optional groups (`OPTIONAL_GROUPS`: interface, object, t
 impedance, feedforward) are recorded only when their feature is configured; otherwise their
 arrays have no rows and the log has no topic for them.
 
-This module is the foundation of recording and logging: it imports numpy only.
+This module is the foundation of recording and logging: it imports numpy and the status
+values (`fcctl.status`) only.
 """
 
 from __future__ import annotations
@@ -24,8 +25,7 @@ from typing import Any
 
 import numpy as np
 
-#: Values of `StageRecord.status`.
-COMPLETE, FAILED, INTERRUPTED = "complete", "failed", "interrupted"
+from fcctl.status import COMPLETE
 
 #: Order of the transforms in the `tf` signal (parent, child).
 TF_CHAIN = (("world", "base"), ("base", "flange"), ("flange", "sensor"), ("sensor", "tcp"))
@@ -230,7 +230,7 @@ class StageRecord:
     Args:
         stage: compensation stage (none, 4.2, 4.3, 4.4).
         joint_names: the robot's joints, in the order of the joint arrays.
-        status: `COMPLETE`, `FAILED` or `INTERRUPTED`.
+        status: `COMPLETE`, `FAILED` or `INTERRUPTED` (fcctl.status).
         message: why the run stopped early ("" when complete).
         **arrays: arrays by signal name; the others are empty (no rows).
 

@@ -33,6 +33,7 @@ LAYERS: tuple[frozenset[str], ...] = (
 SIDEWAYS = frozenset(
     {
         ("spatial", "linalg"),
+        ("signals", "status"),
         ("plant", "robot"),  # the simulated world: the plant steps the robot's servo
         ("plant", "compiled"),
         ("robot", "compiled"),
@@ -161,7 +162,7 @@ def test_the_foundation_imports_nothing_of_fcctl_above_it(unit: str) -> None:
     graph = unit_graph()
     if unit not in graph:
         pytest.skip(f"fcctl.{unit} does not exist")
-    assert graph[unit] <= {"errors"}, graph[unit]
+    assert graph[unit] <= {"errors", "status"}, graph[unit]
 
 
 def test_the_controller_meets_the_world_only_through_the_ports() -> None:

@@ -14,7 +14,6 @@ import pytest
 from fcctl.signals import (
     BY_NAME,
     CONTROLLER,
-    FAILED,
     JOINTS,
     OPTIONAL_GROUPS,
     PLANT,
@@ -24,6 +23,7 @@ from fcctl.signals import (
     CycleRecorder,
     StageRecord,
 )
+from fcctl.status import FAILED
 
 NAMES = ("a1", "a2", "a3")
 ALL = frozenset(OPTIONAL_GROUPS)
@@ -156,14 +156,14 @@ def test_a_recorder_needs_the_conversions_its_signals_name() -> None:
         CycleRecorder(record)
 
 
-def test_the_signal_module_imports_nothing_of_fcctl() -> None:
+def test_the_signal_module_imports_nothing_of_fcctl_but_the_status_values() -> None:
     script = (
         "import sys, fcctl.signals;print(sorted(m for m in sys.modules if m.startswith('fcctl')))"
     )
     output = subprocess.run(
         [sys.executable, "-c", script], check=True, capture_output=True, text=True
     ).stdout
-    assert output.strip() == "['fcctl', 'fcctl.signals']"
+    assert output.strip() == "['fcctl', 'fcctl.signals', 'fcctl.status']"
 
 
 def test_a_record_pickles_and_copies_with_its_arrays() -> None:

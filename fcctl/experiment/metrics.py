@@ -13,8 +13,8 @@ import numpy as np
 import pinocchio as pin
 
 from fcctl.config.models import ExperimentConfig
-from fcctl.experiment.record import StageRecord
 from fcctl.ports import PHASE_CONTACT
+from fcctl.signals import StageRecord
 from fcctl.spatial import relative_quaternions, rotate_inverse, rotation_vectors
 
 #: The hold window starts this long after the desired force has been reached [s].

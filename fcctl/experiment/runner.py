@@ -20,10 +20,11 @@ from fcctl.control.controller import ForceController
 from fcctl.control.direct import DirectGains
 from fcctl.control.reference import Reference
 from fcctl.errors import RunInterrupted, SimulationError
-from fcctl.experiment.record import COMPLETE, FAILED, INTERRUPTED, StageRecord
 from fcctl.experiment.world import SimulatedWorld
 from fcctl.model.arm import ArmKinematics
+from fcctl.signals import StageRecord
 from fcctl.spatial import pose7, poses_from_deflections, rotate_inverse, se3_from_config
+from fcctl.status import COMPLETE, FAILED, INTERRUPTED
 
 StopCheck = Callable[[], str | None]
 

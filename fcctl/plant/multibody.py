@@ -272,7 +272,7 @@ class JointServoLike(Protocol):
 
 
 class PlantRateRecord(Protocol):
-    """The plant-rate arrays `Plant.advance` writes (fcctl.experiment.record.StageRecord)."""
+    """The plant-rate arrays `Plant.advance` writes (fcctl.signals.StageRecord)."""
 
     joint_position: np.ndarray
     joint_velocity: np.ndarray

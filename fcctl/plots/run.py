@@ -23,7 +23,7 @@ from fcctl.logs import LogError, read_stage
 from fcctl.status import COMPLETE, FAILED, INTERRUPTED
 
 if TYPE_CHECKING:
-    from fcctl.experiment.record import StageRecord
+    from fcctl.signals import StageRecord
 
 #: Statuses a stage log can be marked with in its directory name (`run_dir.log_name`).
 MARKED_STATUSES = (FAILED, INTERRUPTED)

@@ -35,7 +35,7 @@ from fcctl.plots.style import new_figure, paper_style
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from fcctl.experiment.record import StageRecord
+    from fcctl.signals import StageRecord
 
 #: Panel titles and y labels of each signal.
 SIGNALS = {

@@ -339,10 +339,10 @@ def available_metrics() -> frozenset[str]:
     from fcctl.config import load_experiment
     from fcctl.control.direct import DirectGains
     from fcctl.experiment.metrics import stage_metrics
-    from fcctl.experiment.record import OPTIONAL_GROUPS, StageRecord
     from fcctl.experiment.run_dir import outcome_metrics
     from fcctl.experiment.runner import StageOutcome
     from fcctl.ports import PHASE_CONTACT
+    from fcctl.signals import OPTIONAL_GROUPS, StageRecord
 
     config = load_experiment(None).config
     n_c, ratio = 120, 10  # long enough for the hold window (1 s after the ramp)

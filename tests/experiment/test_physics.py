@@ -9,10 +9,10 @@ import pytest
 
 from fcctl.config import load_experiment
 from fcctl.experiment.metrics import pose_deviation, stage_metrics
-from fcctl.experiment.record import StageRecord
 from fcctl.experiment.runner import run_stage
 from fcctl.model.arm import MountGeometry
 from fcctl.ports import PHASE_CONTACT
+from fcctl.signals import StageRecord
 from fcctl.spatial import se3_from_config
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"

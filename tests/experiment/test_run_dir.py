@@ -15,9 +15,9 @@ import pytest
 from rosbags.highlevel import AnyReader
 
 from fcctl.config import load_experiment
-from fcctl.experiment.record import PLANT_RATE
 from fcctl.experiment.run_dir import simulate
 from fcctl.logs import read_stage, typestore
+from fcctl.signals import PLANT_RATE
 
 SHORT = ["task.duration=2.0"]
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fcctl.signals import FAILED, TF_CHAIN, StageRecord
+from fcctl.signals import TF_CHAIN, StageRecord
+from fcctl.status import FAILED
 
 JOINTS = ("joint_a1", "joint_a2", "joint_a3", "joint_a4", "joint_a5", "joint_a6")
 

@@ -21,7 +21,6 @@ from matplotlib.lines import Line2D
 from fcctl.directories import plot_directory
 from fcctl.errors import ConfigError
 from fcctl.experiment.metrics import pose_deviation
-from fcctl.experiment.record import StageRecord
 from fcctl.logs import read_stage
 from fcctl.plots import (
     RunLogs,
@@ -31,6 +30,7 @@ from fcctl.plots import (
     position_figure,
     read_run,
 )
+from fcctl.signals import StageRecord
 from tests.plots.conftest import STAGES, copy_run
 
 #: The caption of the paper's Fig. 9 (Fig. 10-12: "curves as with Figure 9").
