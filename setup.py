@@ -8,18 +8,48 @@ The module is optional: without a C++17 compiler (or without the headers) the in
 succeeds, and fcctl runs its Python plant instead, saying so (fcctl/compiled.py). The sources
 (fcctl/csrc) are compiled in parallel, one process per core: each includes Pinocchio's
 templates and takes long on its own.
+
+The field lists of the config structs the kernels read (fcctl/csrc/config.hpp) are generated
+from the pydantic models before compiling (fcctl/csrc/generate_config.py, loaded by path: this
+build environment has neither pydantic nor fcctl's dependencies) into the build's temporary
+directory, which is then on the include path.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import sys
 from pathlib import Path
+from types import ModuleType
 
 from pybind11.setup_helpers import ParallelCompile, Pybind11Extension, build_ext
 from setuptools import setup
 
 SOURCES = sorted(str(p) for p in Path("fcctl/csrc").glob("*.cpp"))
 HEADERS = sorted(str(p) for p in Path("fcctl/csrc").glob("*.hpp"))
+GENERATOR = Path("fcctl/csrc/generate_config.py")
+
+
+def generator() -> ModuleType:
+    """fcctl/csrc/generate_config.py, imported by its path (importing fcctl would need its
+    dependencies)."""
+    spec = importlib.util.spec_from_file_location("fcctl_generate_config", GENERATOR)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+class BuildKernels(build_ext):
+    """pybind11's build_ext, which first writes the generated header into build_temp."""
+
+    def build_extensions(self) -> None:
+        include = Path(self.build_temp) / "generated"
+        generator().write_header(include, Path("."))
+        for ext in self.extensions:
+            ext.include_dirs.append(str(include))
+        super().build_extensions()
 
 
 def cmeel_include() -> str | None:
@@ -46,7 +76,8 @@ def kernels() -> list[Pybind11Extension]:
         Pybind11Extension(
             "fcctl._sim",
             SOURCES,
-            depends=HEADERS,
+            # The models the field lists come from: a changed field rebuilds the kernels.
+            depends=[*HEADERS, str(GENERATOR), *generator().model_sources()],
             include_dirs=[include, f"{include}/eigen3"],
             define_macros=[
                 # What Pinocchio's CMake target pinocchio_headers asks of every user.
@@ -66,4 +97,4 @@ def kernels() -> list[Pybind11Extension]:
 
 
 ParallelCompile("FCCTL_BUILD_JOBS", default=0).install()  # default: one job per core
-setup(ext_modules=kernels(), cmdclass={"build_ext": build_ext})
+setup(ext_modules=kernels(), cmdclass={"build_ext": BuildKernels})

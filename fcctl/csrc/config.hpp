@@ -1,14 +1,17 @@
-// The configuration sections the compiled plant reads, as C++ structs generated from one list
-// of fields per section. Each struct mirrors a pydantic model of fcctl/config/models.py with
-// the same field names, and `read` fills it from that model object itself, attribute by
-// attribute: Python hands over `config.contact` as it is, with no dictionary in between.
+// The configuration sections the compiled plant reads, as C++ structs with the fields of the
+// pydantic models of fcctl/config/ (plant.py, contact.py), and `read`, which fills a struct from
+// the model object itself, attribute by attribute: Python hands over `config.contact` as it is,
+// with no dictionary in between. A field missing at run time is an error that names it.
 //
-// Adding a parameter the C++ plant uses: the field in fcctl/config/models.py, its line in the
-// list below, and its use in the physics (here and in the Python twin, which reads the same
-// pydantic field). Fields the kernels do not use need no line here.
+// The field lists are not written by hand: fcctl/csrc/generate_config.py reads the models'
+// source at build time and writes them into config_fields.hpp (build directory, not in the
+// repository); its docstring has the type mapping, and its SECTIONS the sections. Adding a
+// parameter the C++ plant uses therefore touches 3 places: the pydantic field, its use in the
+// C++ physics, its use in the Python twin (fcctl/plant/), which reads the same pydantic field.
 #pragma once
 
 #include "common.hpp"
+#include "config_fields.hpp"  // generated: FCCTL_CONFIG_SECTIONS and the field lists
 
 #include <optional>
 #include <stdexcept>
@@ -18,7 +21,12 @@ namespace fcctl::config {
 
 inline void read(py::handle value, double& out) { out = value.cast<double>(); }
 inline void read(py::handle value, int& out) { out = value.cast<int>(); }
+inline void read(py::handle value, bool& out) { out = value.cast<bool>(); }
 inline void read(py::handle value, std::string& out) { out = value.cast<std::string>(); }
+inline void read(py::handle value, Vector3d& out) { out = value.cast<Vector3d>(); }
+inline void read(py::handle value, Vector6d& out) { out = value.cast<Vector6d>(); }
+inline void read(py::handle value, Matrix3d& out) { out = value.cast<Matrix3d>(); }
+inline void read(py::handle value, Eigen::Vector4d& out) { out = value.cast<Eigen::Vector4d>(); }
 
 template <typename T>
 void read(py::handle value, std::optional<T>& out) {  // a field that may be None
@@ -51,65 +59,13 @@ inline py::object field(py::handle section, const char* name) {
     FIELDS(FCCTL_READ)                               \
   }
 
-// PlantConfig
-#define FCCTL_PLANT_FIELDS(X) \
-  X(double, step)             \
-  X(int, substeps)
-FCCTL_SECTION(Plant, FCCTL_PLANT_FIELDS)
-
-// FrictionConfig
-#define FCCTL_FRICTION_FIELDS(X) \
-  X(double, coefficient)         \
-  X(double, stick_stiffness)     \
-  X(double, stick_damping)
-FCCTL_SECTION(Friction, FCCTL_FRICTION_FIELDS)
-
-// ConveyorConfig (its velocity reaches the kernels in object coordinates, see ObjectFrame)
-#define FCCTL_CONVEYOR_FIELDS(X) \
-  X(std::string, profile)        \
-  X(double, start)               \
-  X(double, ramp_duration)       \
-  X(double, run_duration)        \
-  X(double, stop_duration)
-FCCTL_SECTION(Conveyor, FCCTL_CONVEYOR_FIELDS)
-
-// ObjectConfig
-#define FCCTL_OBJECT_FIELDS(X)      \
-  X(std::optional<double>, stiffness) \
-  X(double, damping)                \
-  X(double, mass)                   \
-  X(std::optional<Conveyor>, conveyor)
-FCCTL_SECTION(Object, FCCTL_OBJECT_FIELDS)
-
-// SurfaceStepConfig
-#define FCCTL_SURFACE_STEP_FIELDS(X) \
-  X(double, height)                  \
-  X(double, position)                \
-  X(double, width)                   \
-  X(std::string, axis)
-FCCTL_SECTION(SurfaceStep, FCCTL_SURFACE_STEP_FIELDS)
-
-// ContactConfig
-#define FCCTL_CONTACT_FIELDS(X)   \
-  X(std::string, type)            \
-  X(double, stiffness)            \
-  X(double, damping)              \
-  X(Friction, friction)           \
-  X(double, backlash)             \
-  X(double, lateral_stiffness)    \
-  X(double, hole_depth)           \
-  X(double, tilt_stiffness)       \
-  X(double, tilt_damping)         \
-  X(double, face_radius)          \
-  X(Object, object)               \
-  X(std::optional<SurfaceStep>, surface_step)
-FCCTL_SECTION(Contact, FCCTL_CONTACT_FIELDS)
+// One struct per section, from the lists that fcctl/csrc/generate_config.py writes at build time
+// into config_fields.hpp (in the build's temporary directory, see setup.py).
+FCCTL_CONFIG_SECTIONS(FCCTL_SECTION)
 
 // fcctl.plant.contact.ObjectState: the object frame at the start, computed once in Python
-// (rotation, origin, conveyor velocity in object coordinates, quaternion of the frame).
-inline void read(py::handle value, Matrix3d& out) { out = value.cast<Matrix3d>(); }
-inline void read(py::handle value, Vector3d& out) { out = value.cast<Vector3d>(); }
-inline void read(py::handle value, Eigen::Vector4d& out) { out = value.cast<Eigen::Vector4d>(); }
+// (rotation, origin, conveyor velocity in object coordinates, quaternion of the frame). Not a
+// configuration section, so its list is written here.
 #define FCCTL_OBJECT_FRAME_FIELDS(X) \
   X(Matrix3d, R)                     \
   X(Vector3d, origin0)               \

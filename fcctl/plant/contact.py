@@ -11,7 +11,8 @@ limited by what the pressed face can carry. Energies are exposed for the tests.
 The per-step work runs on Python floats after one projection into the object frame: at 1 kHz
 numpy's per-call overhead on 3-vectors would dominate. The parameters are read from the
 configuration sections themselves (`ContactConfig` and its parts), as the compiled twin of these
-classes (fcctl/csrc/plant.cpp) reads them: one definition, in fcctl/config/models.py.
+classes (fcctl/csrc/plant.cpp) reads them: one definition, in fcctl/config/contact.py (the C++
+structs' fields are generated from it at build time, fcctl/csrc/generate_config.py).
 
 A surface step (`contact.surface_step`, for contour following) makes the surface a height
 field z = −h(u) along a tangential axis u: the penetration is pen + h(u), and the slope turns
