@@ -68,29 +68,23 @@ def test_the_generated_fields_are_the_models_fields_with_a_cpp_type_in_order() -
         structs[model] = section.struct
 
 
-def test_the_contact_struct_in_full() -> None:
-    """The list that config.hpp used to spell out by hand, and what is left out of the object."""
+def test_the_header_has_each_kind_of_field_and_names_what_it_leaves_out() -> None:
+    """A few fields the kernels use, one of each kind (not the whole list: a new parameter
+    must not need an edit here), and the one field the object's struct cannot hold."""
     fields = {s.struct: f for s, f in gen.section_fields(REPO).items()}
-    assert [(f.cpp_type, f.name) for f in fields["Contact"]] == [
-        ("std::string", "type"),
-        ("double", "stiffness"),
-        ("double", "damping"),
-        ("Friction", "friction"),
-        ("double", "backlash"),
-        ("double", "lateral_stiffness"),
-        ("double", "hole_depth"),
-        ("double", "tilt_stiffness"),
-        ("double", "tilt_damping"),
-        ("double", "face_radius"),
-        ("Object", "object"),
-        ("std::optional<SurfaceStep>", "surface_step"),
-    ]
+    contact_fields = {f.name: f.cpp_type for f in fields["Contact"]}
+    assert contact_fields["type"] == "std::string"
+    assert contact_fields["stiffness"] == "double"
+    assert contact_fields["friction"] == "Friction"
+    assert contact_fields["object"] == "Object"
+    assert contact_fields["surface_step"] == "std::optional<SurfaceStep>"
     assert [(f.name, f.annotation) for f in fields["Object"] if f.cpp_type is None] == [
         ("offset", "PoseConfig")
     ]
     text = gen.header(REPO)
     assert "//   left out: offset: PoseConfig" in text
     assert "X(std::optional<double>, stiffness)" in text
+    assert "X(std::optional<Conveyor>, conveyor)" in text
     assert "S(SurfaceStep, FCCTL_SURFACE_STEP_FIELDS)" in text
 
 
