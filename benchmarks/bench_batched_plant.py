@@ -89,10 +89,11 @@ def main() -> None:
     import pinocchio as pin
 
     from fcctl.config import load_experiment
-    from fcctl.experiment.runner import Setup, run_stage
+    from fcctl.experiment.runner import run_stage
+    from fcctl.experiment.world import SimulatedWorld
 
     config = load_experiment(None).config
-    plant = Setup(config).plant
+    plant = SimulatedWorld(config).plant
     model = plant.model
     q0 = plant.q.copy()
     h = config.plant.step

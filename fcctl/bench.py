@@ -58,9 +58,9 @@ def _baseline_loop(steps: int) -> float:
     import pinocchio as pin
 
     from fcctl.config import load_experiment
-    from fcctl.experiment.runner import Setup
+    from fcctl.experiment.world import SimulatedWorld
 
-    plant = Setup(load_experiment(None).config).plant
+    plant = SimulatedWorld(load_experiment(None).config).plant
     model, data = plant.model, plant.data
     q, v, tau = plant.q.copy(), np.zeros(model.nv), np.zeros(model.nv)
     h = 1e-3

@@ -75,10 +75,6 @@ def record_groups(config: ExperimentConfig) -> frozenset[str]:
     return frozenset(groups)
 
 
-#: The simulated world of one stage (tests and benchmarks build it on its own).
-Setup = SimulatedWorld
-
-
 def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None) -> StageOutcome:
     """Simulate one stage of the experiment.
 
@@ -193,7 +189,6 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
 __all__ = [
     "COMPLETE",
     "InterfaceCounts",
-    "Setup",
     "SimulatedWorld",
     "StageOutcome",
     "record_groups",

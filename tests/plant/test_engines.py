@@ -11,7 +11,8 @@ import pytest
 
 from fcctl.compiled import model_joints
 from fcctl.config import load_experiment
-from fcctl.experiment.runner import Setup, run_stage
+from fcctl.experiment.runner import run_stage
+from fcctl.experiment.world import SimulatedWorld
 from fcctl.plant.contact import ObjectState
 from fcctl.plant.multibody import PythonEngine
 from fcctl.robot.inner_loop import PythonRobotKernel
@@ -39,9 +40,9 @@ CASES = {
 }
 
 
-def _setups(path, overrides) -> tuple[Setup, Setup]:
-    def build(engine: str) -> Setup:
-        return Setup(load_experiment(path, [*overrides, f"plant.engine={engine}"]).config)
+def _setups(path, overrides) -> tuple[SimulatedWorld, SimulatedWorld]:
+    def build(engine: str) -> SimulatedWorld:
+        return SimulatedWorld(load_experiment(path, [*overrides, f"plant.engine={engine}"]).config)
 
     return build("python"), build("compiled")
 
@@ -140,7 +141,7 @@ def test_closed_loop_runs_agree_between_engines(case) -> None:
 def test_the_record_must_be_written_in_place() -> None:
     """The compiled engine writes into the run's arrays; one that would need a copy (another
     dtype, not contiguous) is refused instead of being written to a copy and lost."""
-    setup = Setup(load_experiment(None).config)
+    setup = SimulatedWorld(load_experiment(None).config)
     engine = setup.plant.engine
     good = np.zeros((10, 6))
     for bad in (np.zeros((10, 6), dtype=np.float32), np.zeros((10, 12))[:, ::2]):
@@ -164,7 +165,7 @@ def test_a_joint_type_the_compiled_engine_lacks_is_named() -> None:
     the way out, not with wrong dynamics."""
     from fcctl import _sim
 
-    setup = Setup(load_experiment(None).config)
+    setup = SimulatedWorld(load_experiment(None).config)
     eye = np.eye(4)
     joints = [
         {
@@ -200,7 +201,7 @@ def test_the_compiled_engine_reads_the_configuration_sections_by_field_name() ->
     read is refused with the field's name (no silent default)."""
     from fcctl import _sim
 
-    setup = Setup(load_experiment(None).config)
+    setup = SimulatedWorld(load_experiment(None).config)
     plant, contact = setup.plant, setup.config.contact
     arguments = {
         "joints": model_joints(plant.model),
@@ -234,7 +235,7 @@ def test_without_the_compiled_kernels_the_python_engine_runs_and_says_so_once(
     config = load_experiment(None).config
     assert config.plant.engine == "compiled"
     with pytest.warns(fcctl.compiled.KernelsMissingWarning, match="Python plant") as caught:
-        setups = [Setup(config), Setup(config)]
+        setups = [SimulatedWorld(config), SimulatedWorld(config)]
     assert len(caught) == 1
     for setup in setups:
         assert isinstance(setup.plant.engine, PythonEngine)

@@ -8,13 +8,14 @@ import pinocchio as pin
 import pytest
 
 from fcctl.config import load_experiment
-from fcctl.experiment.runner import Setup, run_stage
+from fcctl.experiment.runner import run_stage
+from fcctl.experiment.world import SimulatedWorld
 from fcctl.spatial import skew
 
 IDEAL = ["robot.mode=ideal", "sensor.noise_std=[0,0,0,0,0,0]", "sensor.quantization=[0,0,0,0,0,0]"]
 
 
-def _settle(setup: Setup, seconds: float) -> None:
+def _settle(setup: SimulatedWorld, seconds: float) -> None:
     plant = setup.plant
     hold = np.stack((setup.q0, np.zeros(6), np.zeros(6)))
     for _ in range(round(seconds / setup.config.plant.step)):
@@ -45,7 +46,7 @@ def test_static_deflection_is_compliance_times_wrench(gravity, stiffer, engine) 
             "sensor.damping_diagonal=[3000, 3000, 3000, 100, 100, 100]",
         ],
     )
-    setup = Setup(loaded.config)
+    setup = SimulatedWorld(loaded.config)
     plant = setup.plant
     n = plant.ids.n_arm
     plant.q[n:] = pin.neutral(plant.model)[n:]  # start undeflected
@@ -89,7 +90,7 @@ def _drop(dissipative: bool, substeps: int, engine: str) -> np.ndarray:
 
 def _drop_run(
     dissipative: bool, substeps: int, engine: str
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, Setup]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, SimulatedWorld]:
     """The drop of `_drop`: energy change, deflection at each step's beginning and the contact
     wrench on the tool (world), per plant step."""
     damping = "[1000, 800, 800, 30, 40, 40]" if dissipative else "[0, 0, 0, 0, 0, 0]"
@@ -110,7 +111,7 @@ def _drop_run(
             f"sensor.damping_diagonal={damping}",
         ],
     )
-    setup = Setup(loaded.config)
+    setup = SimulatedWorld(loaded.config)
     plant = setup.plant
     n = plant.ids.n_arm
     plant.q[n] -= 3e-3  # lift the tool (sensor x points down)

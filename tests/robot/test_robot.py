@@ -8,12 +8,13 @@ import pytest
 
 from fcctl.config import load_experiment
 from fcctl.experiment.metrics import pose_deviation
-from fcctl.experiment.runner import Setup, run_stage
+from fcctl.experiment.runner import run_stage
+from fcctl.experiment.world import SimulatedWorld
 from fcctl.ports import PHASE_CONTACT
 
 
 def test_inverse_kinematics_round_trips() -> None:
-    setup = Setup(load_experiment(None).config)
+    setup = SimulatedWorld(load_experiment(None).config)
     kin = setup.inner.kin
     rng = np.random.default_rng(4)
     for _ in range(20):
@@ -27,7 +28,7 @@ def test_unreachable_goal_is_bad_input() -> None:
     from fcctl.errors import ConfigError
 
     with pytest.raises(ConfigError, match="start pose unreachable"):
-        Setup(load_experiment(None, ["task.goal_pose.position=[5.0, 0, 0.45]"]).config)
+        SimulatedWorld(load_experiment(None, ["task.goal_pose.position=[5.0, 0, 0.45]"]).config)
 
 
 @pytest.mark.parametrize("latency", [0, 1, 3])
@@ -118,7 +119,7 @@ def test_the_reading_is_as_old_as_the_sensor_latency() -> None:
 
 
 def test_ideal_mode_keeps_the_arm_on_the_command_and_the_tool_dynamic() -> None:
-    setup = Setup(load_experiment(None, ["robot.mode=ideal"]).config)
+    setup = SimulatedWorld(load_experiment(None, ["robot.mode=ideal"]).config)
     plant = setup.plant
     hold = np.stack((setup.q0, np.zeros(6), np.zeros(6)))
     n = plant.ids.n_arm

@@ -8,18 +8,18 @@ import pinocchio as pin
 import pytest
 
 from fcctl.config import load_experiment
-from fcctl.experiment.runner import Setup
+from fcctl.experiment.world import SimulatedWorld
 from fcctl.robot.inner_loop import PythonRobotKernel, compiled_robot_kernel
 
 
-def _kernels(overrides: list[str]) -> tuple[Setup, PythonRobotKernel, object]:
-    setup = Setup(load_experiment(None, overrides).config)
+def _kernels(overrides: list[str]) -> tuple[SimulatedWorld, PythonRobotKernel, object]:
+    setup = SimulatedWorld(load_experiment(None, overrides).config)
     inner = setup.inner
     args = (inner.kin, setup.servo, inner.period, inner.step, inner.steps_per_tick, setup.q0)
     return setup, PythonRobotKernel(*args), compiled_robot_kernel(*args)
 
 
-def _targets(setup: Setup, count: int, seed: int) -> list[pin.SE3]:
+def _targets(setup: SimulatedWorld, count: int, seed: int) -> list[pin.SE3]:
     """Poses around the start pose: up to 5 cm and 0.1 rad away."""
     rng = np.random.default_rng(seed)
     start = setup.inner.kin.tcp_pose(setup.q0)
