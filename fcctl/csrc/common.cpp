@@ -13,7 +13,7 @@ T item(const py::dict& d, const char* key) {
   return d[key].cast<T>();
 }
 
-pin::JointModel joint_model(const std::string& kind, const Vector3d& axis) {
+JointModel joint_model(const std::string& kind, const Vector3d& axis) {
   if (kind == "JointModelRX") return pin::JointModelRX();
   if (kind == "JointModelRY") return pin::JointModelRY();
   if (kind == "JointModelRZ") return pin::JointModelRZ();
@@ -47,8 +47,8 @@ Vector7d pose7(const pin::SE3& T) {
   return out;
 }
 
-pin::Model build_model(const py::list& joints, const Vector3d& gravity, const VectorXd& armature) {
-  pin::Model model;
+Model build_model(const py::list& joints, const Vector3d& gravity, const VectorXd& armature) {
+  Model model;
   for (const auto& handle : joints) {
     const py::dict joint = handle.cast<py::dict>();
     const auto parent = item<pin::JointIndex>(joint, "parent");

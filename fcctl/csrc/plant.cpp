@@ -157,7 +157,7 @@ Contact::Contact(const config::Contact& config)
   if (cfg.surface_step) step.emplace(*cfg.surface_step);
 }
 
-bool Contact::update(const pin::SE3& tip, const pin::Model& model, pin::Data& data,
+bool Contact::update(const pin::SE3& tip, const Model& model, Data& data,
                      pin::FrameIndex frame, const ObjectState& obj) {
   if (kind == Kind::none) return false;
   const Vector3d r = obj.Rt * (tip.translation() - obj.origin0);
@@ -317,7 +317,7 @@ Plant::Plant(const py::list& joints, const Vector3d& gravity, const VectorXd& ar
   ff_joint_ = static_cast<pin::JointIndex>(model_.njoints - 1);
   fext_.assign(model_.njoints, pin::Force::Zero());
   tau_ = VectorXd::Zero(model_.nv);
-  J_ = pin::Data::Matrix6x::Zero(6, model_.nv);
+  J_ = Data::Matrix6x::Zero(6, model_.nv);
   Jd_.setZero();
   step_deflection_.setZero();
   tip_pose7_.setZero();

@@ -62,7 +62,7 @@ struct Contact {
 
   explicit Contact(const config::Contact& config);
   // Contact wrench on the tool at its tip into `wrench`; true if one acts.
-  bool update(const pin::SE3& tip, const pin::Model& model, pin::Data& data,
+  bool update(const pin::SE3& tip, const Model& model, Data& data,
               pin::FrameIndex frame, const ObjectState& obj);
   double energy(const Vector3d& p_tip, const Matrix3d& R_tip, const ObjectState& obj) const;
 
@@ -130,9 +130,9 @@ class Plant {
   pin::SE3 free_flyer() const;
   void substep(const double* tau_arm, const double* arm_motion, bool observe);
 
-  pin::Model model_;
+  Model model_;
   pin::FrameIndex tcp_frame_;
-  pin::Data data_;
+  Data data_;
   int n_;
   Matrix6d K_, D_;
   config::Plant cfg_;
@@ -142,7 +142,7 @@ class Plant {
   Contact contact_;
   VectorXd q_, v_, tau_, q_next_;
   double time_ = 0.0;
-  pin::Data::Matrix6x J_;
+  Data::Matrix6x J_;
   pin::JointIndex ff_joint_ = 0;  // the sensor's free-flyer: the tool body
   PINOCCHIO_ALIGNED_STD_VECTOR(pin::Force) fext_;
   Matrix6d Jd_;

@@ -31,7 +31,7 @@ Robot::Robot(const py::list& arm, const Vector3d& arm_gravity, const py::list& p
     throw std::invalid_argument("the arm models must have one coordinate per joint");
   if (kp_.size() != n_ || kd_.size() != n_)
     throw std::invalid_argument("servo gains need one value per joint");
-  J_ = pin::Data::Matrix6x::Zero(6, n_);
+  J_ = Data::Matrix6x::Zero(6, n_);
   coeffs_ = RowMatrix::Zero(4, n_);
   coeffs_.row(0) = q0.transpose();
   plan_ = VectorXd::Zero((steps_ + 1) * 3 * n_);

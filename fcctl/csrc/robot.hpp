@@ -47,10 +47,10 @@ class Robot {
   VectorXd rnea_row(int k);
   void fill_plan();
 
-  pin::Model arm_;
-  pin::Data arm_data_;
-  pin::Model payload_;
-  pin::Data payload_data_;
+  Model arm_;
+  Data arm_data_;
+  Model payload_;
+  Data payload_data_;
   pin::JointIndex joint_;
   pin::SE3 T_j_a_;
   Matrix6d T_a_j_action_;
@@ -58,7 +58,7 @@ class Robot {
   bool feedforward_;
   double period_;
   int steps_, n_;
-  pin::Data::Matrix6x J_;
+  Data::Matrix6x J_;
   RowMatrix coeffs_, basis_, feedforward_torque_, command_torque_;
   VectorXd plan_;  // (steps + 1, 3, n), row-major
 };
