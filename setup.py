@@ -57,7 +57,8 @@ def kernels() -> list[Pybind11Extension]:
                 ("NDEBUG", None),  # Eigen's internal asserts off; Pinocchio's argument checks stay
             ],
             # -g0: no debug information, which costs build time for every template instance.
-            extra_compile_args=["-O3", "-g0"],
+            # -O2: as fast at run time as -O3 (`fcctl bench`), and about a sixth less to compile.
+            extra_compile_args=["-O2", "-g0"],
             cxx_std=17,
             # A failing compiler (none installed, no C++17) is a warning, not a failed install.
             optional=True,
