@@ -25,7 +25,12 @@ from types import ModuleType
 from pybind11.setup_helpers import ParallelCompile, Pybind11Extension, build_ext
 from setuptools import setup
 
-SOURCES = sorted(str(p) for p in Path("fcctl/csrc").glob("*.cpp"))
+# Largest first: ParallelCompile hands the files out in this order, and plant.cpp alone takes
+# about half of the compile time; started first, it overlaps the others.
+SOURCES = sorted(
+    (str(p) for p in Path("fcctl/csrc").glob("*.cpp")),
+    key=lambda name: (-Path(name).stat().st_size, name),
+)
 HEADERS = sorted(str(p) for p in Path("fcctl/csrc").glob("*.hpp"))
 GENERATOR = Path("fcctl/csrc/generate_config.py")
 
