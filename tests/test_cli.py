@@ -1,4 +1,4 @@
-"""The command line: exit codes and messages for bad input (issue 3, requirement 8)."""
+"""The command line: exit codes and messages for bad input."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The robot: kinematics, the ideal robot, and the predictive interface (issue 2, req. 3 and 5)."""
+"""The robot: kinematics, the ideal robot, and the predictive interface."""
 
 from __future__ import annotations
 
