@@ -66,7 +66,7 @@ class CycleOutput:
     modification: np.ndarray | None = None  # §2.2: ʳx_d(k)
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)  # made every cycle: no frozen __init__ on the hot path
 class Measured:
     """This cycle's measurement, as the controller reads it.
 

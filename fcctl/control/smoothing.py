@@ -37,10 +37,6 @@ class PoseSmoothing:
         """One cycle of the filter on a deviation ʳx from the reference (p, φ)."""
         return np.asarray(previous + self.gain * (raw - previous))
 
-    def remaining(self, cycles: np.ndarray | int) -> np.ndarray | float:
-        """Share of the distance to the target still left after `cycles` cycles."""
-        return self.keep**cycles
-
     def segment(self, T_w_d: pin.SE3, raw: pin.SE3) -> LazyKnots:
         """Knots at t + i·T0 (i = 1..H): the smoothed pose T_w_d approaching `raw`."""
         twist = pin.log6(T_w_d.inverse() * raw).vector

@@ -24,7 +24,7 @@ from fcctl.experiment.world import SimulatedWorld
 from fcctl.model.arm import ArmKinematics
 from fcctl.signals import StageRecord
 from fcctl.spatial import pose7, poses_from_deflections, rotate_inverse, se3_from_config
-from fcctl.status import COMPLETE, FAILED, INTERRUPTED
+from fcctl.status import FAILED, INTERRUPTED
 
 StopCheck = Callable[[], str | None]
 
@@ -187,10 +187,9 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
 
 
 __all__ = [
-    "COMPLETE",
     "InterfaceCounts",
-    "SimulatedWorld",
     "StageOutcome",
+    "StopCheck",
     "record_groups",
     "run_stage",
 ]

@@ -289,30 +289,35 @@ def _checked_arrays(record: StageRecord) -> dict[str, np.ndarray]:
     rows: dict[str, tuple[str, int]] = {}
     required = [s for s in SIGNALS if s.logged and s.group is None]
     for signal in required:
-        array = _shaped(record, signal, joint_count)
-        first, count = rows.setdefault(signal.rate, (signal.name, len(array)))
-        if len(array) != count:
-            raise LogError(
-                f"StageRecord.{signal.name} has {len(array)} rows but {first} has {count} "
-                f"({signal.rate} rate)"
-            )
-        arrays[signal.name] = _typed(signal, array)
+        arrays[signal.name] = _checked(record, signal, joint_count, rows, "")
     _check_codes(required, arrays)
     optional = [s for s in SIGNALS if s.logged and s.group is not None]
     for group, names in OPTIONAL_GROUPS.items():
         if all(len(np.asarray(getattr(record, name))) == 0 for name in names):
             continue  # not recorded
         for signal in (s for s in optional if s.group == group):
-            array = _shaped(record, signal, joint_count)
-            first, count = rows[signal.rate]
-            if len(array) != count:
-                raise LogError(
-                    f"StageRecord.{signal.name} ({group}) has {len(array)} rows but {first} has "
-                    f"{count} ({signal.rate} rate)"
-                )
-            arrays[signal.name] = _typed(signal, array)
+            arrays[signal.name] = _checked(record, signal, joint_count, rows, f" ({group})")
     _check_codes(optional, arrays)
     return arrays
+
+
+def _checked(
+    record: StageRecord,
+    signal: Signal,
+    joint_count: int,
+    rows: dict[str, tuple[str, int]],
+    label: str,
+) -> np.ndarray:
+    """`record`'s array of `signal`, its shape, dtype and row count checked; the first array
+    of each rate sets the row count of that rate (`rows`)."""
+    array = _shaped(record, signal, joint_count)
+    first, count = rows.setdefault(signal.rate, (signal.name, len(array)))
+    if len(array) != count:
+        raise LogError(
+            f"StageRecord.{signal.name}{label} has {len(array)} rows but {first} has {count} "
+            f"({signal.rate} rate)"
+        )
+    return _typed(signal, array)
 
 
 def _stamps_ns(times: np.ndarray, field: str) -> np.ndarray:
