@@ -3,6 +3,11 @@
 Exit codes: 0 success, 2 bad input (with file:line:col for YAML), 1 failed or interrupted run.
 Heavy modules (pinocchio, matplotlib, dask) are imported inside the commands that need
 them, so that `fcctl --help` and `fcctl validate` answer quickly.
+
+Every command takes -q/--quiet (errors only) and -v/--verbose (what it read and wrote, and
+how long it took); simulate, validate, design-sensor, sweep and compare take --json: the
+result as one JSON document on stdout, the human text on stderr. Progress displays go to
+stderr, and only when it is a terminal.
 """
 
 from __future__ import annotations
@@ -14,7 +19,7 @@ from collections.abc import Callable
 from enum import StrEnum
 from functools import partial
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, NoReturn, TextIO, TypeVar
+from typing import TYPE_CHECKING, Annotated, Any, NoReturn, TextIO, TypeVar
 
 import typer
 
@@ -27,11 +32,53 @@ app = typer.Typer(
     name="fcctl",
     help="Explicit force control of position-controlled robots with a compliant sensor.",
     no_args_is_help=True,
-    add_completion=False,
     pretty_exceptions_enable=False,
 )
 
 T = TypeVar("T")
+
+
+class Output:
+    """Where a command's text goes: results on stdout (stderr with --json, whose document
+    owns stdout), notes on stderr, details only with --verbose, nothing but errors with
+    --quiet."""
+
+    def __init__(self, *, quiet: bool = False, verbose: bool = False, json: bool = False):
+        if quiet and verbose:
+            _fail(2, "error: give either --quiet or --verbose, not both")
+        self.quiet, self.verbose, self.json = quiet, verbose, json
+
+    def say(self, text: str, *, nl: bool = True) -> None:
+        """The command's human-readable result."""
+        if not self.quiet:
+            typer.echo(text, err=self.json, nl=nl)
+
+    def note(self, text: str) -> None:
+        """What the command is doing (stderr)."""
+        if not self.quiet:
+            typer.echo(text, err=True)
+
+    def detail(self, text: str) -> None:
+        """Only with --verbose (stderr)."""
+        if self.verbose:
+            typer.echo(text, err=True)
+
+    def document(self, data: Any) -> None:
+        """With --json: the result as JSON on stdout."""
+        if self.json:
+            import json
+
+            typer.echo(json.dumps(data, indent=2, allow_nan=False, default=str))
+
+    @property
+    def progress(self) -> bool | None:
+        """Whether to show progress displays: never with --quiet, else when stderr is a
+        terminal."""
+        return False if self.quiet else None
+
+
+#: The output of the command being run (one command per process; tests run them in turn).
+_out = Output()
 
 
 class StageChoice(StrEnum):
@@ -100,6 +147,27 @@ def _root(
     _show_kernel_warnings_plainly()
 
 
+QuietOption = Annotated[
+    bool, typer.Option("--quiet", "-q", help="Print nothing but errors (no progress display).")
+]
+VerboseOption = Annotated[
+    bool, typer.Option("--verbose", "-v", help="Also print what was read and written, and times.")
+]
+JsonOption = Annotated[
+    bool,
+    typer.Option(
+        "--json", help="Print the result as JSON on stdout (the human text goes to stderr)."
+    ),
+]
+
+
+def _output(quiet: bool, verbose: bool, json: bool = False) -> Output:
+    """The command's output settings, also used by `guarded` for its error document."""
+    global _out
+    _out = Output(quiet=quiet, verbose=verbose, json=json)
+    return _out
+
+
 SetOption = Annotated[
     list[str] | None,
     typer.Option(
@@ -121,21 +189,24 @@ OverwriteOption = Annotated[
 ]
 
 
-def _fail(code: int, message: str) -> NoReturn:
+def _fail(code: int, message: str, problems: list[str] | None = None) -> NoReturn:
     typer.echo(message, err=True)
+    _out.document({"status": "error", "exit_code": code, "errors": problems or [message]})
     raise typer.Exit(code)
 
 
 def guarded(action: Callable[[], T]) -> T:
-    """Run `action`, turning fcctl's exceptions into messages and exit codes."""
+    """Run `action`, turning fcctl's exceptions into messages and exit codes (and, with
+    --json, an error document on stdout)."""
     try:
         return action()
     except ConfigError as exc:
-        _fail(2, "\n".join(f"error: {p}" for p in exc.problems))
+        problems = [str(p) for p in exc.problems]
+        _fail(2, "\n".join(f"error: {p}" for p in problems), problems)
     except (SimulationError, RunInterrupted) as exc:
-        _fail(1, f"run failed: {exc}")
+        _fail(1, f"run failed: {exc}", [str(exc)])
     except FcctlError as exc:
-        _fail(1, f"error: {exc}")
+        _fail(1, f"error: {exc}", [str(exc)])
 
 
 @app.command()
@@ -145,12 +216,28 @@ def validate(
         typer.Argument(help="Experiment YAML; default: the paper's point-surface experiment."),
     ] = None,
     set_: SetOption = None,
+    json: JsonOption = False,
+    quiet: QuietOption = False,
+    verbose: VerboseOption = False,
 ) -> None:
-    """Validate a config and print it fully resolved (every default written out)."""
+    """Validate an experiment config and print it fully resolved (every default written out).
+
+    CONFIG is a file, or a shipped config by name from any directory (`fcctl configs` lists
+    them): configs/paper/form_fit.yaml, paper/form_fit or form_fit.
+    """
     from fcctl.config import load_experiment, resolved_yaml
 
+    out = _output(quiet, verbose, json)
     loaded = guarded(lambda: load_experiment(config, set_ or []))
-    typer.echo(resolved_yaml(loaded.config), nl=False)
+    out.detail(f"read {loaded.source}")
+    out.say(resolved_yaml(loaded.config), nl=False)
+    out.document(
+        {
+            "status": "valid",
+            "source": loaded.source,
+            "config": loaded.config.model_dump(mode="json"),
+        }
+    )
 
 
 def _load_stage(
@@ -210,13 +297,22 @@ def simulate(
             "`fcctl plot` does (also after a failed stage: what was logged).",
         ),
     ] = False,
+    json: JsonOption = False,
+    quiet: QuietOption = False,
+    verbose: VerboseOption = False,
 ) -> None:
-    """Simulate an experiment: closed loop, MCAP logs and summary.json in the run directory."""
+    """Simulate an experiment: closed loop, MCAP logs and summary.json in the run directory.
+
+    CONFIG is a file, or a shipped config by name from any directory (`fcctl configs` lists
+    them), e.g. configs/paper/form_fit.yaml or examples/full_contact.
+    """
     from fcctl.config import STAGES, load_experiment
     from fcctl.experiment.interrupt import stop_on_signals
     from fcctl.experiment.report import stage_lines
     from fcctl.experiment.run_dir import simulate as run
+    from fcctl.progress import StageProgress
 
+    out_ = _output(quiet, verbose, json)
     overrides = list(set_ or [])
     if stage is None:
         loaded = guarded(lambda: load_experiment(config, overrides))
@@ -228,26 +324,53 @@ def simulate(
         loaded = guarded(partial(_load_stage, config, overrides, stage.value, f"--stage {stage}"))
     stages = list(STAGES) if stage is StageChoice.all else [loaded.config.controller.stage]
     target = out if out is not None else _default_out(loaded.config.name)
-    with stop_on_signals() as flag:
-        result = guarded(lambda: run(loaded, target, stages, should_stop=flag, overwrite=overwrite))
+    out_.detail(f"read {loaded.source}; stages {', '.join(stages)}; writing {target}")
+    with stop_on_signals() as flag, StageProgress(enabled=out_.progress) as progress:
+        result = guarded(
+            lambda: run(
+                loaded,
+                target,
+                stages,
+                should_stop=flag,
+                overwrite=overwrite,
+                on_progress=progress,
+            )
+        )
     for name, metrics in result.summary["stages"].items():
-        typer.echo("\n".join(stage_lines(name, metrics)))
-    typer.echo(f"run directory: {result.directory}  (status: {result.summary['status']})")
+        out_.say("\n".join(stage_lines(name, metrics)))
+        timing = metrics.get("timing", {})
+        out_.detail(
+            f"stage {name}: {timing.get('wall_s', 0.0):.2f} s wall clock, controller cycle "
+            f"{timing.get('controller_cycle_median_us') or 0.0:.1f} µs (median)"
+        )
+    out_.say(f"run directory: {result.directory}  (status: {result.summary['status']})")
+    figures: list[Path] = []
     if plot:
         if result.error is None:
-            _plot(result.directory)
+            figures = _plot(result.directory, out_)
         else:  # plot what was logged; the failed run decides the exit code
             with contextlib.suppress(typer.Exit):
-                _plot(result.directory)
+                figures = _plot(result.directory, out_)
+    out_.document(
+        {**result.summary, "directory": str(result.directory), "figures": [str(f) for f in figures]}
+    )
     if result.error is not None:
-        _fail(1, f"run failed: {result.error}")
+        typer.echo(f"run failed: {result.error}", err=True)
+        raise typer.Exit(1)
 
 
-def _plot(directory: Path) -> None:
+def _plot(directory: Path, out: Output) -> list[Path]:
     from fcctl.directories import plot_directory
+    from fcctl.plots.files import on_figure_saved
+    from fcctl.progress import CountProgress
 
-    written = guarded(lambda: plot_directory(directory))
-    typer.echo("\n".join(f"wrote {path}" for path in written))
+    with (
+        CountProgress(f"plot {directory.name}", None, "figures", enabled=out.progress) as bar,
+        on_figure_saved(bar.figure),
+    ):
+        written = guarded(lambda: plot_directory(directory))
+    out.say("\n".join(f"wrote {path}" for path in written))
+    return written
 
 
 @app.command("plot")
@@ -258,6 +381,8 @@ def plot_command(
             help="Run directory written by `fcctl simulate` (or a sweep or comparison directory).",
         ),
     ],
+    quiet: QuietOption = False,
+    verbose: VerboseOption = False,
 ) -> None:
     """Write the paper-style figures of a run from its logs alone, as PNG and PDF.
 
@@ -265,42 +390,62 @@ def plot_command(
 
     Plus a figure of δ and the contact force: fig09_10_, fig11_12_ or NAME_delta_force.
     """
-    _plot(run_dir)
+    _plot(run_dir, _output(quiet, verbose))
 
 
 @app.command("design-sensor")
 def design_sensor(
     spec: Annotated[
         Path,
-        typer.Argument(help="Design spec (YAML), e.g. configs/sensors/large_scale_2x3.yaml."),
+        typer.Argument(
+            help="Design spec (YAML), e.g. configs/sensors/large_scale_2x3.yaml (shipped "
+            "configs by name from any directory)."
+        ),
     ],
     out: Annotated[
         Path,
         typer.Option(
             "--out",
+            "-o",
             help="Output directory: sensor.yaml (use as `sensor: {design: ...}`) and layout.png.",
         ),
     ],
+    json: JsonOption = False,
+    quiet: QuietOption = False,
+    verbose: VerboseOption = False,
 ) -> None:
     """Design a large compliant sensor from measurement units and external springs (paper §5)."""
     from fcctl.plots.sensor import write_layout_figure
     from fcctl.sensor_design import write_sensor_design
+    from fcctl.sensor_design.files import sensor_file_data
 
+    output = _output(quiet, verbose, json)
     written = guarded(lambda: write_sensor_design(spec, out))
     figure_file = guarded(lambda: write_layout_figure(written.design, out))
-    typer.echo(written.table)
-    typer.echo(f"\nwrote {written.sensor_file} and {figure_file}")
+    output.say(written.table)
+    output.say(f"\nwrote {written.sensor_file} and {figure_file}")
+    output.document(
+        {
+            "status": "designed",
+            "sensor_file": str(written.sensor_file),
+            "figure": str(figure_file),
+            "design": sensor_file_data(written.design),
+        }
+    )
 
 
 @app.command()
 def bench(
     runs: Annotated[int, typer.Option(min=1, help="Repetitions; medians are reported.")] = 5,
+    quiet: QuietOption = False,
+    verbose: VerboseOption = False,
 ) -> None:
     """Benchmark the 12 s point-surface experiment: simulation, logs, controller cycle."""
     from fcctl.bench import run_benchmarks
 
+    out = _output(quiet, verbose)
     result = guarded(lambda: run_benchmarks(runs))
-    typer.echo("\n".join(result.lines()))
+    out.say("\n".join(result.lines()))
 
 
 @app.command()
@@ -329,7 +474,9 @@ def sweep(
         bool, typer.Option("--retry-failed", help="Run the runs recorded as failed again.")
     ] = False,
     overwrite: OverwriteOption = False,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+    json: JsonOption = False,
+    quiet: QuietOption = False,
+    verbose: VerboseOption = False,
 ) -> None:
     """Run a parameter study: every run of a sweep spec, results in DIR/results.csv and .parquet.
 
@@ -337,21 +484,20 @@ def sweep(
     1 when the sweep was interrupted, 2 on a bad spec or directory.
     """
     from fcctl.experiment.interrupt import stop_on_signals
+    from fcctl.progress import SweepBar
     from fcctl.sweep import DaskExecutor, Executor, LocalExecutor, load_sweep, run_sweep
-    from fcctl.sweep.progress import ProgressBar
 
+    output = _output(quiet, verbose, json)
     if workers is not None and scheduler is not None:
         _fail(2, "error: give either --workers (local processes) or --scheduler (Dask), not both")
     loaded = guarded(lambda: load_sweep(spec, set_ or []))
     executor: Executor = (
         DaskExecutor(scheduler) if scheduler is not None else LocalExecutor(workers)
     )
-    typer.echo(
-        f"sweep {loaded.spec.name}: {len(loaded.runs)} runs on {executor.description}", err=True
-    )
+    output.note(f"sweep {loaded.spec.name}: {len(loaded.runs)} runs on {executor.description}")
     with (
         stop_on_signals() as flag,
-        ProgressBar(loaded.spec.name, enabled=None if not quiet else False) as bar,
+        SweepBar(loaded.spec.name, enabled=output.progress) as bar,
     ):
         result = guarded(
             lambda: run_sweep(
@@ -365,19 +511,42 @@ def sweep(
             )
         )
     if result.skipped:
-        typer.echo(f"{result.skipped} of {result.total} runs were already recorded")
-    typer.echo(
+        output.say(f"{result.skipped} of {result.total} runs were already recorded")
+    output.say(
         f"ran {result.ran}: {result.complete} complete, {result.failed} failed, "
         f"{result.pending} pending of {result.total}"
     )
     for index, run_id, error in result.failures[:10]:
-        typer.echo(f"  failed run {index} ({run_id}): {error}")
+        output.say(f"  failed run {index} ({run_id}): {error}")
     if len(result.failures) > 10:
-        typer.echo(f"  ... and {len(result.failures) - 10} more (see the status column)")
-    typer.echo(f"results: {result.tables[0]}, {result.tables[1]}")
+        output.say(f"  ... and {len(result.failures) - 10} more (see the status column)")
+    output.say(f"results: {result.tables[0]}, {result.tables[1]}")
+    output.document(
+        {
+            "status": "complete" if not result.pending else "incomplete",
+            "name": loaded.spec.name,
+            "directory": str(result.directory),
+            "total": result.total,
+            "skipped": result.skipped,
+            "ran": result.ran,
+            "complete": result.complete,
+            "failed": result.failed,
+            "pending": result.pending,
+            "stopped_by": result.stopped_by,
+            "tables": [str(t) for t in result.tables],
+            "failures": [
+                {"index": index, "run_id": run_id, "error": error}
+                for index, run_id, error in result.failures
+            ],
+        }
+    )
     if result.pending:
         reason = f"interrupted by {result.stopped_by}" if result.stopped_by else "incomplete"
-        _fail(1, f"sweep {reason}: run the same command again to do the {result.pending} left")
+        typer.echo(
+            f"sweep {reason}: run the same command again to do the {result.pending} left",
+            err=True,
+        )
+        raise typer.Exit(1)
 
 
 @app.command()
@@ -395,6 +564,9 @@ def compare(
     plot: Annotated[
         bool, typer.Option("--plot", help="Write the figures too, as `fcctl plot DIR` does.")
     ] = False,
+    json: JsonOption = False,
+    quiet: QuietOption = False,
+    verbose: VerboseOption = False,
 ) -> None:
     """Compare variants of an experiment (over one swept axis): table and contrasts.
 
@@ -405,14 +577,22 @@ def compare(
     """
     from fcctl.compare import load_comparison, run_comparison, table_text
     from fcctl.experiment.interrupt import stop_on_signals
+    from fcctl.progress import CountProgress
 
+    output = _output(quiet, verbose, json)
     loaded = guarded(lambda: load_comparison(spec, tuple(set_ or [])))
-    typer.echo(f"comparison {loaded.spec.name}: {len(loaded.runs)} runs", err=True)
+    output.note(f"comparison {loaded.spec.name}: {len(loaded.runs)} runs")
+    bar = CountProgress(
+        f"comparison {loaded.spec.name}", len(loaded.runs), "runs", enabled=output.progress
+    )
 
     def report(run: object, outcome: object) -> None:
-        typer.echo(f"  {getattr(run, 'slug', '')}: {getattr(outcome, 'status', '')}", err=True)
+        line = f"{getattr(run, 'slug', '')}: {getattr(outcome, 'status', '')}"
+        bar.step(line)
+        if not bar.enabled:  # the bar shows it; without one, a line per run
+            output.note(f"  {line}")
 
-    with stop_on_signals() as flag:
+    with stop_on_signals() as flag, bar:
         result = guarded(
             lambda: run_comparison(
                 loaded,
@@ -423,21 +603,99 @@ def compare(
                 on_run=report,
             )
         )
-    typer.echo(table_text(result.summary))
+    output.say(table_text(result.summary))
     for entry in result.summary["contrasts"]:
         count = entry["count"]
-        typer.echo(
+        output.say(
             f"contrast {entry['name']}: {entry['a']} better {count['a']}, "
             f"{entry['b']} better {count['b']}, ties {count['tie']} (metric × axis value)"
         )
-    typer.echo(f"comparison directory: {result.directory}  (status: {result.summary['status']})")
+    output.say(f"comparison directory: {result.directory}  (status: {result.summary['status']})")
+    figures: list[Path] = []
     if plot:
         with contextlib.suppress(typer.Exit):
-            _plot(result.directory)
+            figures = _plot(result.directory, output)
+    output.document(
+        {**result.summary, "directory": str(result.directory), "figures": [str(f) for f in figures]}
+    )
     if result.stopped_by is not None:
-        _fail(1, f"comparison interrupted by {result.stopped_by}")
+        typer.echo(f"comparison interrupted by {result.stopped_by}", err=True)
+        raise typer.Exit(1)
     if result.failed:
-        _fail(1, f"{result.failed} run(s) failed (see the status column)")
+        typer.echo(f"{result.failed} run(s) failed (see the status column)", err=True)
+        raise typer.Exit(1)
+
+
+@app.command("configs")
+def configs_command(
+    kind: Annotated[
+        str | None,
+        typer.Option(
+            help="Only this kind: experiment, sweep, comparison, sensor design, robot model."
+        ),
+    ] = None,
+    json: JsonOption = False,
+    quiet: QuietOption = False,
+    verbose: VerboseOption = False,
+) -> None:
+    """List the configs shipped with fcctl, each with its kind and one-line description.
+
+    Give a name to any command from any directory (e.g. `fcctl simulate paper/form_fit`), or
+    copy one to edit with `fcctl init NAME`.
+    """
+    from fcctl.schema.shipped import COMMANDS, catalogue
+
+    output = _output(quiet, verbose, json)
+    kind = kind.replace("-", " ") if kind is not None else None  # sensor-design
+    found = [c for c in catalogue() if kind is None or c.kind == kind]
+    if not found:
+        _fail(2, f"error: --kind: no shipped config of kind {kind!r}; kinds: {', '.join(COMMANDS)}")
+    width = max(len(c.name) for c in found)
+    for group in dict.fromkeys(c.kind for c in found):
+        output.say(f"{group} ({COMMANDS[group]}):")
+        for c in (c for c in found if c.kind == group):
+            output.say(f"  {c.name.ljust(width)}  {c.description}")
+            output.detail(f"  {''.ljust(width)}  {c.path}")
+    output.document(
+        {
+            "configs": [
+                {"name": c.name, "kind": c.kind, "description": c.description, "path": str(c.path)}
+                for c in found
+            ]
+        }
+    )
+
+
+@app.command("init")
+def init_command(
+    name: Annotated[str, typer.Argument(help="Shipped config, e.g. paper/point_surface.")],
+    directory: Annotated[
+        Path, typer.Argument(help="Where to write the copy (created if missing).")
+    ] = Path("."),
+    resolve: Annotated[
+        bool,
+        typer.Option(
+            "--resolve/--keep-extends",
+            help="Merge the `extends` chain into the copy (one file with every value it "
+            "sets), or keep `extends:` naming the shipped base.",
+        ),
+    ] = False,
+    overwrite: Annotated[
+        bool, typer.Option("--overwrite", help="Replace a file of the same name.")
+    ] = False,
+    quiet: QuietOption = False,
+    verbose: VerboseOption = False,
+) -> None:
+    """Copy a shipped config into DIR to edit.
+
+    Its references to other shipped files (base config, URDF, sensor design) become shipped
+    names, which still work from there.
+    """
+    from fcctl.schema.copying import copy_shipped
+
+    output = _output(quiet, verbose)
+    written = guarded(lambda: copy_shipped(name, directory, resolve=resolve, overwrite=overwrite))
+    output.say(f"wrote {written}")
 
 
 def main() -> None:

@@ -27,7 +27,7 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"plots"}),
     frozenset({"compare", "sweep"}),
     frozenset({"directories"}),
-    frozenset({"cli", "bench", "__main__", "__init__"}),
+    frozenset({"cli", "bench", "progress", "__main__", "__init__"}),
 )
 #: Allowed imports between units of the same layer (importer, imported).
 SIDEWAYS = frozenset(
@@ -39,6 +39,7 @@ SIDEWAYS = frozenset(
         ("robot", "compiled"),
         ("compare", "sweep"),  # a comparison runs its variants as a sweep
         ("cli", "bench"),
+        ("cli", "progress"),  # the command line's progress displays
         ("__main__", "cli"),
     }
 )

@@ -99,3 +99,23 @@ def test_without_a_compiler_fcctl_installs_and_runs_the_python_plant(tmp_path: P
     assert summary["status"] == "complete"
     assert run.stderr.count("Python plant") == 1, run.stderr
     assert "warning: fcctl runs the Python plant" in run.stderr
+
+    # The shipped configs by the paths the docs give, from a directory that is not the
+    # repository (the editable install's package data is the copy's fcctl/configs).
+    listed = subprocess.run(
+        [fcctl, "configs", "--json"], env=env, cwd=work, capture_output=True, text=True
+    )
+    assert listed.returncode == 0, listed.stderr
+    names = [c["name"] for c in json.loads(listed.stdout)["configs"]]
+    assert "paper/form_fit.yaml" in names
+    valid = subprocess.run(
+        [fcctl, "validate", "configs/paper/form_fit.yaml", "--json"],
+        env=env,
+        cwd=work,
+        capture_output=True,
+        text=True,
+    )
+    assert valid.returncode == 0, valid.stderr
+    document = json.loads(valid.stdout)
+    assert document["config"]["name"] == "form_fit"
+    assert Path(document["source"]).is_relative_to(source)

@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import json
 import shutil
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -25,12 +26,14 @@ from fcctl.config import LoadedExperiment, resolved_yaml
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError, RunInterrupted, SimulationError
 from fcctl.experiment.metrics import stage_metrics
-from fcctl.experiment.runner import StageOutcome, StopCheck, run_stage
+from fcctl.experiment.runner import ProgressCallback, StageOutcome, StopCheck, run_stage
 from fcctl.files import write_atomic
 from fcctl.spatial import se3_from_config
 from fcctl.status import COMPLETE, RUNNING
 
 SUMMARY = "summary.json"
+#: `on_progress(stage, simulated_time_s, duration_s)` of `simulate`.
+StageProgress = Callable[[str, float, float], None]
 CONFIG = "config.yaml"
 
 
@@ -51,10 +54,13 @@ def object_normal(config: ExperimentConfig) -> np.ndarray:
 
 
 def measure_stage(
-    config: ExperimentConfig, *, should_stop: StopCheck | None = None
+    config: ExperimentConfig,
+    *,
+    should_stop: StopCheck | None = None,
+    on_progress: ProgressCallback | None = None,
 ) -> tuple[StageOutcome, dict[str, Any]]:
     """Run one stage (the config's controller.stage) and compute its metrics; no files."""
-    outcome = run_stage(config, should_stop=should_stop)
+    outcome = run_stage(config, should_stop=should_stop, on_progress=on_progress)
     metrics = stage_metrics(outcome.record, config, object_normal(config))
     metrics["timing"] = {
         "wall_s": outcome.wall_seconds,
@@ -154,11 +160,13 @@ def simulate(
     should_stop: StopCheck | None = None,
     overwrite: bool = False,
     write_logs: bool = True,
+    on_progress: StageProgress | None = None,
 ) -> RunResult:
     """Run the given compensation stages of an experiment into the run directory `out`.
 
     Stops at the first stage that fails or is interrupted; that stage's log is written under
-    a marked name and the summary says how the run ended.
+    a marked name and the summary says how the run ended. `on_progress(stage, simulated_s,
+    duration_s)` is called as each stage goes on (see `run_stage`).
 
     Raises:
         ConfigError: bad output directory or a set-up that cannot be built (the directory is
@@ -183,7 +191,11 @@ def simulate(
         write_json(out / SUMMARY, summary)
         for stage in stages:
             cfg = stage_config(config, stage)
-            outcome, metrics = measure_stage(cfg, should_stop=should_stop)
+            outcome, metrics = measure_stage(
+                cfg,
+                should_stop=should_stop,
+                on_progress=None if on_progress is None else partial(on_progress, stage),
+            )
             record = outcome.record
             name = log_name(stage, record.status)
             if write_logs:

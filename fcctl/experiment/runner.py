@@ -27,6 +27,10 @@ from fcctl.spatial import pose7, poses_from_deflections, rotate_inverse, se3_fro
 from fcctl.status import FAILED, INTERRUPTED
 
 StopCheck = Callable[[], str | None]
+#: `on_progress(simulated_time_s, duration_s)` of `run_stage`.
+ProgressCallback = Callable[[float, float], None]
+#: Interface cycles between two progress calls (0.1 s of simulated time at T0 = 10 ms).
+PROGRESS_CYCLES = 10
 
 
 @dataclass(frozen=True)
@@ -75,12 +79,19 @@ def record_groups(config: ExperimentConfig) -> frozenset[str]:
     return frozenset(groups)
 
 
-def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None) -> StageOutcome:
+def run_stage(
+    config: ExperimentConfig,
+    *,
+    should_stop: StopCheck | None = None,
+    on_progress: ProgressCallback | None = None,
+) -> StageOutcome:
     """Simulate one stage of the experiment.
 
     Args:
         config: resolved experiment config (its controller.stage is the stage run).
         should_stop: polled every interface cycle; returns a signal name to stop the run.
+        on_progress: called every `PROGRESS_CYCLES` interface cycles and at the end with the
+            simulated time and the stage's duration (s).
 
     Returns:
         The stage's record (truncated and marked if the run failed or was interrupted).
@@ -117,6 +128,7 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
     rec.tf[:, 3] = pose7(T_s_a)
     readings = np.zeros((n_cycles, 6))
 
+    duration = n_steps * world.clock.plant_step
     error: SimulationError | RunInterrupted | None = None
     i_cycle = 0
     i = 0
@@ -129,6 +141,8 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
                 signal_name = should_stop()
                 if signal_name is not None:
                     raise RunInterrupted(signal_name, t)
+            if on_progress is not None and i_cycle % PROGRESS_CYCLES == 0:
+                on_progress(t, duration)
             reading = sensor.read()
             state = robot.receive()
             measurement = objects.read() if objects is not None else None
@@ -163,6 +177,8 @@ def run_stage(config: ExperimentConfig, *, should_stop: StopCheck | None = None)
     except (SimulationError, RunInterrupted) as exc:
         error = exc
     wall = wallclock.perf_counter() - start
+    if on_progress is not None:
+        on_progress(duration if error is None else world.clock.time, duration)
     rec.measured_deflection[:i_cycle] = poses_from_deflections(readings[:i_cycle])
     n_rec = n_steps if error is None else i
     wrench, quat = rec.contact_wrench_tcp[:n_rec], rec.tcp_pose[:n_rec, 3:]

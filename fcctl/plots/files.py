@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from pathlib import Path
 from typing import Any
 
@@ -9,6 +12,19 @@ from fcctl.errors import ConfigError
 
 FORMATS = ("png", "pdf")
 PNG_DPI = 150
+
+_listener: ContextVar[Callable[[Path], None] | None] = ContextVar("fcctl_figures", default=None)
+
+
+@contextmanager
+def on_figure_saved(listener: Callable[[Path], None]) -> Iterator[None]:
+    """Within this block `listener(stem)` is called after each figure is written, e.g. for a
+    progress display (the figure code itself knows nothing of it)."""
+    token = _listener.set(listener)
+    try:
+        yield
+    finally:
+        _listener.reset(token)
 
 
 def save_figure(figure: Any, stem: Path) -> list[Path]:
@@ -34,4 +50,6 @@ def save_figure(figure: Any, stem: Path) -> list[Path]:
         except OSError as exc:
             raise ConfigError.single(str(path), f"cannot write the figure: {exc}") from None
         written.append(path)
+    if (listener := _listener.get()) is not None:
+        listener(stem)
     return written

@@ -15,7 +15,6 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -25,6 +24,7 @@ from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.error import MarkedYAMLError, YAMLError
 
 from fcctl.errors import ConfigError, Location, Problem
+from fcctl.schema.shipped import find_shipped, shipped_configs, similar_names
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
 T = TypeVar("T")
@@ -35,11 +35,6 @@ PathKey = tuple[str | int, ...]
 #: context under `problems` as (dotted field path, message): `validate` locates each at its
 #: own field.
 CROSS_SECTION_ERROR = "cross_section"
-
-
-def shipped_configs() -> Path:
-    """Directory of the configs shipped inside the package (`configs/` of the repository)."""
-    return Path(str(resources.files("fcctl") / "configs"))
 
 
 _memo: ContextVar[dict[tuple[str, ...], Any] | None] = ContextVar("fcctl_file_memo", default=None)
@@ -178,10 +173,18 @@ def read_yaml(path: str | Path, *, chain: tuple[Path, ...] = ()) -> YamlDocument
     one over it; each value keeps the location of the file it was written in.
     """
     source = str(path)
+    if not chain and not Path(path).exists() and (shipped := find_shipped(path)) is not None:
+        path, source = shipped, str(shipped)  # a shipped config by name, from any directory
     try:
         text = Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ConfigError.single(source, "no such file") from None
+        if chain or Path(path).is_absolute():
+            raise ConfigError.single(source, "no such file") from None
+        hint = similar_names(path)
+        also = f"; shipped configs like it: {', '.join(hint)}" if hint else ""
+        raise ConfigError.single(
+            source, f"no such file, nor a shipped config (`fcctl configs` lists them){also}"
+        ) from None
     except IsADirectoryError:
         raise ConfigError.single(source, "is a directory, expected a YAML file") from None
     except (OSError, UnicodeDecodeError) as exc:
@@ -197,6 +200,8 @@ def read_yaml(path: str | Path, *, chain: tuple[Path, ...] = ()) -> YamlDocument
             source, "extends: expected a file name", "extends", line + 1, col + 1
         )
     base_path = (Path(path).resolve().parent / base_name).resolve()
+    if not base_path.is_file() and (shipped := find_shipped(base_name)) is not None:
+        base_path = shipped.resolve()  # `extends: paper/point_surface.yaml` from anywhere
     if base_path in chain or base_path == Path(path).resolve():
         raise ConfigError.single(
             source, f"extends: circular chain through {base_name}", "extends", line + 1, col + 1
@@ -346,6 +351,8 @@ def resolve_file(doc: YamlDocument, value: str, path: PathKey) -> Path:
         if candidate.is_absolute()
         else [here / candidate, shipped_configs() / candidate]
     )
+    if not candidate.is_absolute() and (shipped := find_shipped(candidate)) is not None:
+        options.append(shipped)
     for option in options:
         if option.is_file():
             return option.resolve()

@@ -148,10 +148,11 @@ def stiffness_from_design_file(path: str | Path) -> tuple[Matrix6, PositiveVec6 
 
 def sensor_file_text(design: SensorDesign, source: str) -> str:
     """Text of `sensor.yaml`: a header comment, then plain YAML; `source` names the spec."""
-    return _HEADER.format(source=source) + dump_yaml(_sensor_file_data(design))
+    return _HEADER.format(source=source) + dump_yaml(sensor_file_data(design))
 
 
-def _sensor_file_data(design: SensorDesign) -> dict[str, Any]:
+def sensor_file_data(design: SensorDesign) -> dict[str, Any]:
+    """The content of `sensor.yaml` as plain data (also `fcctl design-sensor --json`)."""
     spec = design.spec
     cases = {case.name: _floats(case.utilisation) for case in design.load_cases}
     return {

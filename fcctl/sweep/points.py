@@ -34,6 +34,7 @@ from fcctl.schema.loader import (
     shipped_configs,
     validate,
 )
+from fcctl.schema.shipped import find_shipped
 from fcctl.sweep.spec import SweepSpec
 
 #: At most this many distinct problems are reported from the runs' validation.
@@ -240,7 +241,10 @@ def config_file(doc: YamlDocument, value: str | None, key: tuple[str | int, ...]
         return shipped_configs() / DEFAULT_EXPERIMENT
     candidate = Path(value).expanduser()
     if not candidate.is_absolute():
+        named = candidate
         candidate = doc.directory / candidate
+        if not candidate.is_file() and (shipped := find_shipped(named)) is not None:
+            candidate = shipped  # a shipped config by name, e.g. `base: paper/point_surface`
     if not candidate.is_file():
         location, dotted = doc.locate(key)
         raise ConfigError([Problem(location, dotted, f"file not found: {candidate}")])

@@ -54,7 +54,7 @@ def test_a_sweep_killed_hard_redoes_only_the_unfinished_runs(
 ) -> None:
     spec = write_spec(SPEC)
     out = tmp_path / "out"
-    first = _sweep(str(spec), "--out", str(out), "--workers", "2", "--quiet", cwd=tmp_path)
+    first = _sweep(str(spec), "--out", str(out), "--workers", "2", cwd=tmp_path)
     _wait_for_records(out / "points", 3, first)
     workers = psutil.Process(first.pid).children(recursive=True)
     first.send_signal(signal.SIGKILL)
@@ -66,7 +66,7 @@ def test_a_sweep_killed_hard_redoes_only_the_unfinished_runs(
     assert not any(name.endswith(".tmp") for name in before)  # only whole records
     assert 3 <= len(before) < 24, len(before)
 
-    second = _sweep(str(spec), "--out", str(out), "--workers", "2", "--quiet", cwd=tmp_path)
+    second = _sweep(str(spec), "--out", str(out), "--workers", "2", cwd=tmp_path)
     stdout, stderr = second.communicate(timeout=120)
     assert second.returncode == 0, stderr
     assert f"{len(before)} of 24 runs were already recorded" in stdout
@@ -85,7 +85,7 @@ def test_ctrl_c_stops_cleanly_and_the_same_command_finishes(
 ) -> None:
     spec = write_spec(SPEC)
     out = tmp_path / "out"
-    first = _sweep(str(spec), "--out", str(out), "--workers", "2", "--quiet", cwd=tmp_path)
+    first = _sweep(str(spec), "--out", str(out), "--workers", "2", cwd=tmp_path)
     _wait_for_records(out / "points", 2, first)
     first.send_signal(signal.SIGINT)
     stdout, stderr = first.communicate(timeout=60)
@@ -93,7 +93,7 @@ def test_ctrl_c_stops_cleanly_and_the_same_command_finishes(
     assert "sweep interrupted by SIGINT: run the same command again to do the" in stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "incomplete" and summary["pending"] > 0
-    second = _sweep(str(spec), "--out", str(out), "--workers", "1", "--quiet", cwd=tmp_path)
+    second = _sweep(str(spec), "--out", str(out), "--workers", "1", cwd=tmp_path)
     stdout, stderr = second.communicate(timeout=120)
     assert second.returncode == 0, stderr
     assert f"{summary['complete']} of 24 runs were already recorded" in stdout
