@@ -7,7 +7,8 @@ maps one such vector onto another in the same order.
 
 from __future__ import annotations
 
-from typing import Annotated
+from collections.abc import Mapping
+from typing import Annotated, Any, Self
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -25,9 +26,37 @@ Matrix6 = tuple[Vec6, Vec6, Vec6, Vec6, Vec6, Vec6]
 
 
 class Model(BaseModel):
-    """Base of every config model: immutable, no unknown keys."""
+    """Base of every config model: immutable, no unknown keys, every change validated.
+
+    Attribute assignment is refused (frozen). `model_copy(update=...)` validates the copy
+    as loading does, unlike pydantic's own, which sets the values unchecked: a config
+    changed in code is as valid as one read from a file.
+    """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
+
+    def model_copy(self, *, update: Mapping[str, Any] | None = None, deep: bool = False) -> Self:
+        """A copy with the fields in `update` replaced, validated like the model itself.
+
+        The fields this model was given explicitly, with `update` over them, are validated
+        again (every field and model validator, the cross-section checks of an experiment
+        included); the others take their defaults, as they had. Nested models that are
+        already instances of their class pass as they are (pydantic does not revalidate
+        them), so that a copy costs little more than the checks of this one level.
+
+        Args:
+            update: field name → new value (a model instance or plain data for a section).
+            deep: copy the result deeply, as pydantic's `model_copy` does.
+
+        Raises:
+            pydantic.ValidationError: a value is not valid, or a key names no field.
+        """
+        if not update:
+            return super().model_copy(deep=deep)
+        data = {name: getattr(self, name) for name in self.model_fields_set}
+        data.update(update)
+        copied = self.model_validate(data)
+        return super(Model, copied).model_copy(deep=True) if deep else copied
 
 
 def check_stiffness_matrix(matrix: np.ndarray) -> None:
