@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -13,6 +13,7 @@ from fcctl.config.experiment import ExperimentConfig
 from fcctl.schema import (
     Matrix6,
     YamlDocument,
+    apply_override_values,
     apply_overrides,
     dump_yaml,
     files_read_once,
@@ -21,6 +22,7 @@ from fcctl.schema import (
     resolve_file,
     shipped_configs,
     validate,
+    yaml_data,
 )
 from fcctl.sensor_design import files as design_files
 
@@ -35,6 +37,7 @@ __all__ = [
     "Stage",
     "files_read_once",
     "load_experiment",
+    "override_experiment",
     "resolved_yaml",
 ]
 
@@ -48,13 +51,15 @@ class LoadedExperiment:
 
 
 def load_experiment(
-    path: str | Path | None = None, overrides: Sequence[str] = ()
+    path: str | Path | None = None, overrides: Sequence[str] | Mapping[str, Any] = ()
 ) -> LoadedExperiment:
     """Load, override, validate and resolve an experiment config.
 
     Args:
         path: YAML file; None loads the paper's point-surface experiment shipped in the package.
-        overrides: `dotted.path=value` strings, applied before validation.
+        overrides: `dotted.path=value` strings (the CLI's `--set`, YAML values), or a mapping
+            of dotted paths to values (`{"tool.mass": 3.0}`, located as `overrides['tool.mass']`),
+            applied before validation.
 
     Raises:
         ConfigError: with `file:line:col: dotted.path: message` for every problem.
@@ -62,9 +67,33 @@ def load_experiment(
     if path is None:
         path = shipped_configs() / DEFAULT_EXPERIMENT
     doc = read_yaml(path)
-    apply_overrides(doc, overrides)
+    if isinstance(overrides, Mapping):
+        apply_override_values(doc, overrides)
+    else:
+        apply_overrides(doc, overrides)
     config = resolve_derived(validate(doc, ExperimentConfig))
     return LoadedExperiment(_resolve_files(config, doc), doc.source)
+
+
+def override_experiment(
+    config: ExperimentConfig, overrides: Mapping[str, Any], *, source: str = "config"
+) -> ExperimentConfig:
+    """A loaded config with overrides (dotted path → value) applied and validated again.
+
+    The config is written out as data, the overrides set in it, and the result validated and
+    resolved as a loaded file is: the cross-section checks and the derived values
+    (`horizon_cycles` from `horizon_time_constants`) follow the change.
+
+    Raises:
+        ConfigError: located at the override, `overrides['tool.mass']`, or at `source` for
+            a problem the change brings out elsewhere.
+    """
+    if not overrides:
+        return config
+    doc = YamlDocument(source, yaml_data(config))
+    apply_override_values(doc, overrides)
+    changed = resolve_derived(validate(doc, ExperimentConfig))
+    return _resolve_files(changed, doc)
 
 
 def _resolve_files(config: ExperimentConfig, doc: YamlDocument) -> ExperimentConfig:

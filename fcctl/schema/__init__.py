@@ -24,6 +24,7 @@ from fcctl.schema.loader import (
     CROSS_SECTION_ERROR,
     PathKey,
     YamlDocument,
+    apply_override_values,
     apply_overrides,
     dump_yaml,
     files_read_once,
@@ -33,6 +34,7 @@ from fcctl.schema.loader import (
     resolve_file,
     shipped_configs,
     validate,
+    yaml_data,
 )
 
 __all__ = [
@@ -48,6 +50,7 @@ __all__ = [
     "Vec3",
     "Vec6",
     "YamlDocument",
+    "apply_override_values",
     "apply_overrides",
     "check_stiffness_matrix",
     "dump_yaml",
@@ -58,4 +61,5 @@ __all__ = [
     "resolve_file",
     "shipped_configs",
     "validate",
+    "yaml_data",
 ]

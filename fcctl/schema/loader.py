@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import copy
 import io
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass, field
-from pathlib import Path
+from pathlib import Path, PurePath
 from typing import Any, TypeVar
 
 from pydantic import BaseModel, ValidationError
@@ -74,6 +74,7 @@ class YamlDocument:
 
     source: str
     data: Any
+    # The key paths that overrides set, and where each override was given (`--set a.b=1`).
     overrides: dict[PathKey, str] = field(default_factory=dict)
     # With `extends:`, nodes come from several files: the file of each container, and of each
     # key that a derived file set inside a container of its base.
@@ -92,10 +93,10 @@ class YamlDocument:
         keys = [k for k in loc if isinstance(k, str | int)]
         for n in range(len(keys), 0, -1):
             if tuple(keys[:n]) in self.overrides:
-                return Location(f"--set {self.overrides[tuple(keys[:n])]}"), _dotted(keys)
-        for path, text in self.overrides.items():  # an error about a section an override set
+                return Location(self.overrides[tuple(keys[:n])]), _dotted(keys)
+        for path, where in self.overrides.items():  # an error about a section an override set
             if keys and tuple(keys) == path[: len(keys)]:
-                return Location(f"--set {text}"), _dotted(keys)
+                return Location(where), _dotted(keys)
         node = self.data
         line, col = 0, 0
         source = self.sources.get(id(node), self.source)
@@ -105,19 +106,16 @@ class YamlDocument:
         for key in keys:
             if isinstance(node, CommentedMap) and isinstance(key, str) and key in node:
                 source = self.key_sources.get((id(node), key), self.sources.get(id(node), source))
-                if key in node.lc.data:  # keys added by an override have no position
+                placed = key in (node.lc.data or ())  # keys an override added have no position
+                if placed:
                     line, col = node.lc.key(key)
                 child = node[key]
-                if (
-                    not isinstance(child, CommentedMap | CommentedSeq)
-                    and not at_key
-                    and key in node.lc.data
-                ):
+                if not isinstance(child, CommentedMap | CommentedSeq) and not at_key and placed:
                     line, col = node.lc.value(key)
                 node = child
             elif isinstance(node, CommentedSeq) and isinstance(key, int) and 0 <= key < len(node):
                 source = self.sources.get(id(node), source)
-                if key in node.lc.data:
+                if key in (node.lc.data or ()):
                     line, col = node.lc.item(key)
                 node = node[key]
             elif isinstance(key, str) and not _is_field_name(key):
@@ -126,6 +124,8 @@ class YamlDocument:
                 used.append(key)
                 break  # missing key: point at its parent mapping
             used.append(key)
+        if line is None:  # a document built from data, not parsed: no positions
+            return Location(source), _dotted(keys)
         return Location(source, line + 1, col + 1), _dotted(keys)
 
     def tag(self, node: Any, source: str) -> None:
@@ -264,7 +264,10 @@ def _tree_copy(node: Any) -> Any:
 
 
 def apply_overrides(doc: YamlDocument, overrides: Sequence[str]) -> None:
-    """Apply `a.b.c=value` overrides in place; `value` is parsed as a YAML flow value."""
+    """Apply `a.b.c=value` overrides in place; `value` is parsed as a YAML flow value.
+
+    A problem in an override's value is located at the override, `--set a.b.c=value`.
+    """
     for text in overrides:
         where = Location(f"--set {text}")
         key, sep, raw = text.partition("=")
@@ -275,29 +278,70 @@ def apply_overrides(doc: YamlDocument, overrides: Sequence[str]) -> None:
             value = _yaml().load(io.StringIO(raw)) if raw.strip() else None
         except YAMLError as exc:
             raise ConfigError([Problem(where, key, f"value is not valid YAML: {exc}")]) from None
-        parts: list[str | int] = [int(p) if p.isdigit() else p for p in key.split(".")]
-        node = doc.data
-        for i, part in enumerate(parts[:-1]):
-            nxt = parts[i + 1]
-            if isinstance(node, CommentedSeq) and isinstance(part, int):
-                if part >= len(node):
-                    raise ConfigError(
-                        [Problem(where, _dotted(parts[: i + 1]), "index out of range")]
-                    )
-                node = node[part]
-                continue
-            if not isinstance(node, CommentedMap):
-                raise ConfigError([Problem(where, _dotted(parts[:i]), "is not a section")])
-            if part not in node or node[part] is None:
-                node[part] = CommentedSeq() if isinstance(nxt, int) else CommentedMap()
+        _set_path(doc, key, value, where)
+
+
+def apply_override_values(
+    doc: YamlDocument, overrides: Mapping[str, Any], *, name: str = "overrides"
+) -> None:
+    """Apply overrides given as values, `{"tool.mass": 3.0}`, in place (the Python API's).
+
+    Values are plain data as YAML would give: numbers, strings, booleans, None, lists and
+    mappings; tuples, numpy arrays and scalars, paths and pydantic models are turned into
+    those first. A problem is located at the override, `overrides['tool.mass']` (`name` and
+    the key).
+
+    Raises:
+        ConfigError: a key that is not a dotted path, or one that goes through a value that
+            is not a section; located at the override.
+    """
+    for key, value in overrides.items():
+        where = Location(f"{name}[{key!r}]")
+        if not isinstance(key, str) or not key.strip():
+            raise ConfigError([Problem(where, "", "expected a dotted path, e.g. 'tool.mass'")])
+        _set_path(doc, key.strip(), yaml_data(value), where)
+
+
+def yaml_data(value: Any) -> Any:
+    """A Python value as the data a parsed YAML document holds: numbers, strings, booleans,
+    None, and mappings and lists as ruamel's containers (which overrides walk)."""
+    if isinstance(value, BaseModel):
+        value = value.model_dump(mode="json")
+    elif hasattr(value, "tolist") and callable(value.tolist):  # numpy arrays and scalars
+        value = value.tolist()
+    elif isinstance(value, PurePath):
+        value = str(value)
+    if isinstance(value, Mapping):
+        return CommentedMap((key, yaml_data(item)) for key, item in value.items())
+    if isinstance(value, list | tuple):
+        return CommentedSeq(yaml_data(item) for item in value)
+    return value
+
+
+def _set_path(doc: YamlDocument, key: str, value: Any, where: Location) -> None:
+    """Set the value at dotted `key` of the document (list items by index), creating the
+    sections on the way; `where` locates the override and its problems."""
+    parts: list[str | int] = [int(p) if p.isdigit() else p for p in key.split(".")]
+    node = doc.data
+    for i, part in enumerate(parts[:-1]):
+        nxt = parts[i + 1]
+        if isinstance(node, CommentedSeq) and isinstance(part, int):
+            if part >= len(node):
+                raise ConfigError([Problem(where, _dotted(parts[: i + 1]), "index out of range")])
             node = node[part]
-        last = parts[-1]
-        in_list = isinstance(node, CommentedSeq) and isinstance(last, int) and last < len(node)
-        if in_list or isinstance(node, CommentedMap):
-            node[last] = value
-        else:
-            raise ConfigError([Problem(where, _dotted(parts[:-1]), "is not a section")])
-        doc.overrides[tuple(parts)] = text
+            continue
+        if not isinstance(node, CommentedMap):
+            raise ConfigError([Problem(where, _dotted(parts[:i]), "is not a section")])
+        if part not in node or node[part] is None:
+            node[part] = CommentedSeq() if isinstance(nxt, int) else CommentedMap()
+        node = node[part]
+    last = parts[-1]
+    in_list = isinstance(node, CommentedSeq) and isinstance(last, int) and last < len(node)
+    if in_list or isinstance(node, CommentedMap):
+        node[last] = value
+    else:
+        raise ConfigError([Problem(where, _dotted(parts[:-1]), "is not a section")])
+    doc.overrides[tuple(parts)] = where.source
 
 
 def validate(doc: YamlDocument, model: type[ModelT]) -> ModelT:

@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fcctl.config import files_read_once, load_experiment, resolved_yaml
@@ -136,6 +137,50 @@ def test_overrides_change_values_and_are_located() -> None:
     )
     with pytest.raises(ConfigError, match="expected PATH=VALUE"):
         load_experiment(None, ["seed"])
+
+
+def test_overrides_as_values_equal_the_same_overrides_as_text() -> None:
+    """The Python API's form, a mapping of dotted paths to values (numpy's included), sets
+    what the CLI's `--set PATH=VALUE` sets; list items by index."""
+    values = {
+        "controller.stage": "4.2",
+        "tool.mass": np.float64(61.5),
+        "seed": np.int64(7),
+        "sensor.stiffness_diagonal.0": 2.0e5,
+        "tool.center_of_mass": np.array([0.1, 0.0, 0.0]),
+    }
+    texts = [
+        "controller.stage=4.2",
+        "tool.mass=61.5",
+        "seed=7",
+        "sensor.stiffness_diagonal.0=2.0e5",
+        "tool.center_of_mass=[0.1, 0, 0]",
+    ]
+    base = Path(__file__).resolve().parents[2] / "configs" / "section2" / "stiff_sensor.yaml"
+    assert load_experiment(base, values).config == load_experiment(base, texts).config
+    config = load_experiment(base, values).config
+    assert (config.seed, config.tool.mass, config.sensor.stiffness_diagonal) == (
+        7,
+        61.5,
+        (2.0e5, *load_experiment(base).config.sensor.stiffness_diagonal[1:]),
+    )
+
+
+def test_overrides_as_values_are_located_at_their_key() -> None:
+    for values, expected in (
+        ({"tool.mass": -1}, "overrides['tool.mass']: tool.mass: Input should be greater than 0"),
+        ({"tool.mas": 1.0}, "overrides['tool.mas']: tool.mas: unknown key"),
+        ({"tool.mass.x": 1.0}, "overrides['tool.mass.x']: tool.mass: is not a section"),
+        ({"": 1.0}, "overrides['']: expected a dotted path"),
+        (
+            {"controller.detection": {"deviation": [3e-3, 1e-3]}},
+            "overrides['controller.detection']: controller.detection: deviation: the first",
+        ),
+    ):
+        with pytest.raises(ConfigError) as info:
+            load_experiment(None, values)
+        (problem,) = info.value.problems
+        assert str(problem).startswith(expected), str(problem)
 
 
 def test_resolved_yaml_round_trips() -> None:
