@@ -2,9 +2,10 @@
 Fig. 9-12), and those of sweeps, comparisons and sensor designs.
 
 `plot_run(run_dir)` reads a run directory written by `fcctl simulate` (`read_run`), builds the
-figures (`position_figure`, `orientation_figure`, `delta_force_figure`, each returning a
-matplotlib `Figure` and never showing it) and writes each as PNG and PDF into the run
-directory, named after the paper figure it reproduces (`figure_names`).
+figures (`run_figures`: `position_figure`, `orientation_figure`, `delta_force_figure` and
+those of the §2 features, each a matplotlib `Figure` that is never shown) and writes each as
+PNG and PDF into the run directory, named after the paper figure it reproduces
+(`figure_names`). A run in memory gives the same figures through `RunLogs.from_records`.
 
     fcctl.plots.sweep        each metric of a sweep against its axes (from its records)
     fcctl.plots.comparison   the metrics, time series and trade-off of a comparison
@@ -49,6 +50,7 @@ __all__ = [
     "plot_run",
     "position_figure",
     "read_run",
+    "run_figures",
     "stage_label",
 ]
 
@@ -75,18 +77,25 @@ def plot_run(run_dir: Path) -> list[Path]:
             cannot be written; the message names the path.
     """
     run_dir = Path(run_dir)
-    run = read_run(run_dir)
-    names = figure_names(run.name)
     written: list[Path] = []
-    figures = [
+    for stem, figure in run_figures(read_run(run_dir)):
+        written += save_figure(figure, run_dir / stem)
+    return written
+
+
+def run_figures(run: RunLogs) -> list[tuple[str, Figure]]:
+    """The figures `plot_run` writes, as (file stem, matplotlib Figure), in its order.
+
+    `run` is a run directory read back (`read_run`) or a run in memory
+    (`RunLogs.from_records`).
+    """
+    names = figure_names(run.name)
+    return [
         (names.x, position_figure(run)),
         (names.beta, orientation_figure(run)),
         (names.delta_force, delta_force_figure(run)),
         *_feature_figures(run),
     ]
-    for stem, figure in figures:
-        written += save_figure(figure, run_dir / stem)
-    return written
 
 
 #: Figures of the §2 features a run used: (file suffix, the record group that marks the

@@ -9,6 +9,7 @@ log (``DIR/<stage>/``, or ``DIR/<stage>.failed/`` / ``.interrupted/``), read onc
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -36,7 +37,7 @@ class StageLog:
     Attributes:
         stage: compensation stage (none, 4.2, 4.3, 4.4).
         status: complete, failed or interrupted (from the log's directory name).
-        path: the stage's rosbag2 directory.
+        path: the stage's rosbag2 directory; None for a stage in memory.
         record: the whole stage log as read back (`fcctl.logs.read_stage`), for the figures
             of the optional features.
         controller_time: log times of the controller-rate topics [s].
@@ -54,7 +55,7 @@ class StageLog:
 
     stage: str
     status: str
-    path: Path
+    path: Path | None
     record: StageRecord
     controller_time: np.ndarray
     desired_deviation: np.ndarray
@@ -64,23 +65,86 @@ class StageLog:
     contact_force: np.ndarray
     simulated_time: float | None = None
 
+    @classmethod
+    def from_record(
+        cls,
+        record: StageRecord,
+        *,
+        stage: str | None = None,
+        status: str | None = None,
+        path: Path | None = None,
+        simulated_time: float | None = None,
+    ) -> StageLog:
+        """The plotted signals of a stage record (read from a log, or a run in memory).
+
+        Args:
+            record: the stage's record; its stage and status unless given.
+            stage: the stage it is listed as (a run's summary lists its logs by stage).
+            status: the status to show (a log's directory name marks it).
+            path: the log it was read from, if any.
+            simulated_time: duration the stage simulated [s], if known.
+
+        Raises:
+            ConfigError: the controller-rate signals do not have the same instants.
+        """
+        from fcctl.experiment.metrics import pose_deviation
+
+        counts = (
+            len(record.reference_pose),
+            len(record.desired_pose),
+            len(record.controller_time),
+        )
+        if len(set(counts)) > 1:
+            raise ConfigError.single(
+                str(path or f"stage {record.stage}"),
+                "reference pose, desired pose and controller state are not logged at the same "
+                f"instants ({counts[0]}, {counts[1]} and {counts[2]} messages)",
+            )
+        return cls(
+            stage=record.stage if stage is None else stage,
+            status=record.status if status is None else status,
+            path=path,
+            record=record,
+            controller_time=record.controller_time,
+            desired_deviation=pose_deviation(record.reference_pose, record.desired_pose),
+            delta=record.delta,
+            desired_force=record.desired_wrench_tcp[:, 2],
+            plant_time=record.plant_time,
+            contact_force=-record.contact_wrench_tcp[:, 2],
+            simulated_time=simulated_time,
+        )
+
 
 @dataclass(frozen=True)
 class RunLogs:
     """A run directory for plotting.
 
     Attributes:
-        directory: the run directory.
+        directory: the run directory; None for a run in memory.
         name: experiment name (config.yaml ``name``).
         desired_wrench: configured ftd, mtd, tcp frame [N, N m] (config.yaml
             ``controller.desired_wrench``).
         stages: one entry per stage with a log, in the order none, 4.2, 4.3, 4.4.
     """
 
-    directory: Path
+    directory: Path | None
     name: str
     desired_wrench: tuple[float, ...]
     stages: tuple[StageLog, ...]
+
+    @classmethod
+    def from_records(
+        cls,
+        name: str,
+        desired_wrench: tuple[float, ...],
+        stages: Sequence[StageLog],
+        directory: Path | None = None,
+    ) -> RunLogs:
+        """A run for the figures from its stages (`StageLog.from_record`), ordered as
+        `read_run` orders them: none, 4.2, 4.3, 4.4."""
+        order = {stage: k for k, stage in enumerate(STAGES)}
+        ordered = sorted(stages, key=lambda log: (order.get(log.stage, len(order)), log.stage))
+        return cls(directory, name, tuple(float(v) for v in desired_wrench), tuple(ordered))
 
 
 def read_run(run_dir: Path) -> RunLogs:
@@ -168,28 +232,12 @@ def _log_directory(run_dir: Path, stage: str, entry: Any) -> tuple[Path, str]:
 
 
 def _read_stage_log(run_dir: Path, stage: str, entry: Any) -> StageLog:
-    from fcctl.experiment.metrics import pose_deviation
-
     path, status = _log_directory(run_dir, stage, entry)
-    record = read_stage_log(path)
-    counts = (len(record.reference_pose), len(record.desired_pose), len(record.controller_time))
-    if len(set(counts)) > 1:
-        raise ConfigError.single(
-            str(path),
-            "reference pose, desired pose and controller state are not logged at the same "
-            f"instants ({counts[0]}, {counts[1]} and {counts[2]} messages)",
-        )
-    return StageLog(
+    return StageLog.from_record(
+        read_stage_log(path),
         stage=stage,
         status=status,
         path=path,
-        record=record,
-        controller_time=record.controller_time,
-        desired_deviation=pose_deviation(record.reference_pose, record.desired_pose),
-        delta=record.delta,
-        desired_force=record.desired_wrench_tcp[:, 2],
-        plant_time=record.plant_time,
-        contact_force=-record.contact_wrench_tcp[:, 2],
         simulated_time=_simulated_time(entry),
     )
 
