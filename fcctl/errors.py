@@ -7,6 +7,7 @@ The library never prints and never exits; `fcctl.cli` maps these to messages and
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -68,7 +69,11 @@ class SimulationError(FcctlError):
     Attributes:
         time: simulation time [s] at which the failure was detected.
         quantity: name of the quantity that went out of bounds.
+        run: the run up to the failure (an `fcctl.Run`) when `fcctl.simulate` raised it;
+            None otherwise.
     """
+
+    run: Any = None
 
     def __init__(self, message: str, *, time: float, quantity: str) -> None:
         self.time = time
@@ -77,7 +82,16 @@ class SimulationError(FcctlError):
 
 
 class RunInterrupted(FcctlError):
-    """A run stopped by SIGINT or SIGTERM before it finished (CLI exit code 1)."""
+    """A run stopped by SIGINT or SIGTERM before it finished (CLI exit code 1).
+
+    Attributes:
+        signal_name: the signal that stopped it.
+        time: simulation time [s] at which it stopped, if a stage had started.
+        run: what ran up to the signal (an `fcctl.Run`, or the results of a sweep or
+            comparison) when fcctl's Python API raised it; None otherwise.
+    """
+
+    run: Any = None
 
     def __init__(self, signal_name: str, time: float | None = None) -> None:
         self.signal_name = signal_name

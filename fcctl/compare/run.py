@@ -29,7 +29,7 @@ from fcctl.config import load_experiment
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError, Problem
 from fcctl.files import slug, write_atomic
-from fcctl.schema.loader import dump_yaml, read_yaml, validate
+from fcctl.schema.loader import YamlDocument, dump_yaml, read_yaml, validate
 from fcctl.status import COMPLETE, FAILED, INTERRUPTED, PENDING
 from fcctl.sweep.points import (
     config_file,
@@ -77,17 +77,18 @@ class Comparison:
         return dump_yaml(self.resolved)
 
 
-def load_comparison(path: str | Path, overrides: tuple[str, ...] = ()) -> Comparison:
+def load_comparison(path: str | Path | YamlDocument, overrides: tuple[str, ...] = ()) -> Comparison:
     """Load a comparison spec and build and validate the config of every run.
 
     Args:
-        path: the spec (YAML).
+        path: the spec (YAML), or one parsed or built as a document already (its file names
+            relative to the document's directory).
         overrides: `path=value` for every run (the CLI's `--set`), applied last.
 
     Raises:
         ConfigError: every problem located, `file:line:col: path: message`.
     """
-    doc = read_yaml(path)
+    doc = path if isinstance(path, YamlDocument) else read_yaml(path)
     spec = validate(doc, CompareSpec)
     problems = metric_problems(doc, spec.metrics, ("metrics",))
     problems += metric_problems(doc, spec.figures.tradeoff or (), ("figures", "tradeoff"))
@@ -134,7 +135,7 @@ def load_comparison(path: str | Path, overrides: tuple[str, ...] = ()) -> Compar
     resolved = plain(spec.model_dump(mode="json"))
     resolved["base"] = str(base)
     resolved["set"] = list(overrides)
-    return Comparison(spec, str(path), tuple(runs), resolved)
+    return Comparison(spec, doc.source, tuple(runs), resolved)
 
 
 @dataclass(frozen=True)

@@ -165,7 +165,7 @@ def read_run(run_dir: Path) -> RunLogs:
         raise ConfigError.single(str(run_dir), "no such run directory")
     if not run_dir.is_dir():
         raise ConfigError.single(str(run_dir), "is not a directory")
-    summary = _read_summary(run_dir)
+    summary = read_summary(run_dir)
     name, desired_wrench = _read_config(run_dir)
     listed = summary.get("stages")
     if not isinstance(listed, dict) or not listed:
@@ -178,7 +178,12 @@ def read_run(run_dir: Path) -> RunLogs:
     return RunLogs(run_dir, name, desired_wrench, logs)
 
 
-def _read_summary(run_dir: Path) -> dict[str, Any]:
+def read_summary(run_dir: Path) -> dict[str, Any]:
+    """The `summary.json` of a run directory, as written.
+
+    Raises:
+        ConfigError: no summary, or one that is not a JSON object (the message names it).
+    """
     path = run_dir / SUMMARY
     if not path.is_file():
         raise ConfigError.single(
@@ -213,8 +218,17 @@ def _read_config(run_dir: Path) -> tuple[str, tuple[float, ...]]:
     return name, wrench
 
 
-def _log_directory(run_dir: Path, stage: str, entry: Any) -> tuple[Path, str]:
-    """The stage's log directory and its status, marked by the directory name."""
+def stage_log_directory(run_dir: Path, stage: str, entry: Any) -> tuple[Path, str]:
+    """The stage's log directory and its status, marked by the directory name.
+
+    Args:
+        run_dir: the run directory.
+        stage: a stage its summary lists.
+        entry: the stage's entry in the summary (its metrics, with the `log` name).
+
+    Raises:
+        ConfigError: the stage has no log in the directory.
+    """
     names = [f"{stage}.{status}" for status in MARKED_STATUSES]
     logged = entry.get("log") if isinstance(entry, dict) else None
     candidates = [logged] if isinstance(logged, str) else []
@@ -232,7 +246,7 @@ def _log_directory(run_dir: Path, stage: str, entry: Any) -> tuple[Path, str]:
 
 
 def _read_stage_log(run_dir: Path, stage: str, entry: Any) -> StageLog:
-    path, status = _log_directory(run_dir, stage, entry)
+    path, status = stage_log_directory(run_dir, stage, entry)
     return StageLog.from_record(
         read_stage_log(path),
         stage=stage,

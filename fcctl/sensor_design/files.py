@@ -44,6 +44,7 @@ __all__ = [
     "design_from_file",
     "sensor_file_text",
     "stiffness_from_design_file",
+    "write_design",
     "write_sensor_design",
 ]
 
@@ -202,12 +203,22 @@ def write_sensor_design(spec_path: str | Path, out_dir: str | Path) -> WrittenDe
     Raises:
         ConfigError: bad spec (located) or an output directory that cannot be written.
     """
+    design = design_from_file(spec_path)
+    return write_design(design, out_dir, str(Path(spec_path).resolve()))
+
+
+def write_design(design: SensorDesign, out_dir: str | Path, source: str) -> WrittenDesign:
+    """Write a computed design as `sensor.yaml` into `out_dir`; `source` names its spec in
+    the file's header.
+
+    Raises:
+        ConfigError: the output directory cannot be written.
+    """
     from fcctl.sensor_design.report import design_table
 
-    design = design_from_file(spec_path)
     out = Path(out_dir)
     sensor_file = out / SENSOR_FILE
-    text = sensor_file_text(design, str(Path(spec_path).resolve()))
+    text = sensor_file_text(design, source)
     try:
         out.mkdir(parents=True, exist_ok=True)
         sensor_file.write_text(text, encoding="utf-8")

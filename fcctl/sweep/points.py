@@ -98,11 +98,12 @@ def run_id(values: Sequence[tuple[str, Any]], seed: int, stage: str) -> str:
     return hashlib.sha256(key.encode()).hexdigest()[:16]
 
 
-def load_sweep(path: str | Path, overrides: Sequence[str] = ()) -> Sweep:
+def load_sweep(path: str | Path | YamlDocument, overrides: Sequence[str] = ()) -> Sweep:
     """Load a sweep spec and build and validate the config of every run.
 
     Args:
-        path: the sweep spec (YAML).
+        path: the sweep spec (YAML), or one parsed or built as a document already (its
+            `base` relative to the document's directory).
         overrides: `path=value` overrides of the base experiment for every run (the CLI's
             `--set`), applied after the spec's own `overrides`.
 
@@ -114,8 +115,8 @@ def load_sweep(path: str | Path, overrides: Sequence[str] = ()) -> Sweep:
         return _load_sweep(path, overrides)
 
 
-def _load_sweep(path: str | Path, overrides: Sequence[str]) -> Sweep:
-    doc = read_yaml(path)
+def _load_sweep(path: str | Path | YamlDocument, overrides: Sequence[str]) -> Sweep:
+    doc = path if isinstance(path, YamlDocument) else read_yaml(path)
     spec = validate(doc, SweepSpec)
     base_path = config_file(doc, spec.base, ("base",))
     fixed, fixed_at = located_overrides(doc, spec.overrides, ("overrides",))
@@ -195,7 +196,7 @@ def _load_sweep(path: str | Path, overrides: Sequence[str]) -> Sweep:
     }
     resolved["seeds"] = seeds
     resolved["stages"] = stages
-    return Sweep(spec, str(path), base_path, base, tuple(all_fixed), tuple(runs), resolved)
+    return Sweep(spec, doc.source, base_path, base, tuple(all_fixed), tuple(runs), resolved)
 
 
 def config_path_problem(path: str) -> str | None:

@@ -99,6 +99,24 @@ def table_rows(
     return rows
 
 
+def results_table(
+    records: Iterable[dict[str, Any]],
+    axis_paths: Sequence[str],
+    metrics: Sequence[str],
+    keep_runs: bool,
+) -> tuple[list[str], list[dict[str, Any]]]:
+    """The results table of a sweep's records: its columns and one row per run, by index
+    (with `run_dir` when the sweep keeps its runs' directories)."""
+    records = sorted(records, key=lambda r: int(r["index"]))
+    columns = table_columns(axis_paths, metrics)
+    rows = table_rows(records, axis_paths, metrics)
+    if keep_runs:
+        columns.append("run_dir")
+    for row, record in zip(rows, records, strict=True):
+        row["run_dir"] = record.get("run_dir")
+    return columns, rows
+
+
 def _csv_cell(value: Any) -> str:
     if value is None:
         return ""

@@ -30,8 +30,7 @@ from fcctl.sweep.results import (
     SPEC_FILE,
     SUMMARY_FILE,
     read_records,
-    table_columns,
-    table_rows,
+    results_table,
     write_csv,
     write_parquet,
     write_record,
@@ -211,12 +210,9 @@ def write_tables(out: Path, sweep: Sweep) -> tuple[Path, ...]:
     records = read_records(out)
     ids = {run.run_id for run in sweep.runs}
     mine = [r for rid, r in records.items() if rid in ids]
-    columns = table_columns(sweep.axis_paths, sweep.spec.metrics)
-    if sweep.spec.keep == "runs":
-        columns.append("run_dir")
-    rows = table_rows(mine, sweep.axis_paths, sweep.spec.metrics)
-    for row, record in zip(rows, sorted(mine, key=lambda r: int(r["index"])), strict=True):
-        row["run_dir"] = record.get("run_dir")
+    columns, rows = results_table(
+        mine, sweep.axis_paths, sweep.spec.metrics, sweep.spec.keep == "runs"
+    )
     write_csv(out / CSV_FILE, columns, rows)
     write_parquet(out / PARQUET_FILE, columns, rows)
     complete = sum(1 for r in mine if r["status"] == COMPLETE)
