@@ -27,7 +27,7 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"plots"}),
     frozenset({"compare", "sweep"}),
     frozenset({"directories"}),
-    frozenset({"cli", "bench", "progress", "__main__", "__init__"}),
+    frozenset({"cli", "bench", "progress", "__main__", "__init__", "api"}),
 )
 #: Allowed imports between units of the same layer (importer, imported).
 SIDEWAYS = frozenset(
@@ -41,6 +41,7 @@ SIDEWAYS = frozenset(
         ("cli", "bench"),
         ("cli", "progress"),  # the command line's progress displays
         ("__main__", "cli"),
+        ("__init__", "api"),  # the package exports the Python API, imported on first use
     }
 )
 #: What the controller may see of the rest of fcctl.
