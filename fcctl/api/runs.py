@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Callable, Iterator, Mapping
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -234,6 +235,7 @@ def simulate(
     out: str | os.PathLike[str] | None = None,
     overwrite: bool = False,
     check: bool = True,
+    on_progress: Callable[[str, float, float], None] | None = None,
 ) -> Run:
     """Simulate an experiment: the closed loop of controller and simulated world, per stage.
 
@@ -248,6 +250,8 @@ def simulate(
         overwrite: replace the contents of an existing `out`.
         check: raise when a stage fails or is interrupted (the default); with False, return
             the run with its status and error instead.
+        on_progress: `on_progress(stage, simulated_time_s, duration_s)`, called every few
+            interface cycles of each stage and at its end (for a progress bar).
 
     Returns:
         The run. Its stages stop at the first that failed or was interrupted.
@@ -263,9 +267,9 @@ def simulate(
     loaded, stages = load_stages(config, overrides, stage)
     with stop_on_signals() as flag:
         if out is None:
-            run, error = _in_memory(loaded.config, stages, loaded.source, flag)
+            run, error = _in_memory(loaded.config, stages, loaded.source, flag, on_progress)
         else:
-            run, error = _into_directory(loaded, stages, Path(out), flag, overwrite)
+            run, error = _into_directory(loaded, stages, Path(out), flag, overwrite, on_progress)
     if error is not None and check:
         error.run = run
         raise error
@@ -273,7 +277,11 @@ def simulate(
 
 
 def _in_memory(
-    config: ExperimentConfig, stages: list[str], source: str, should_stop: Callable[[], str | None]
+    config: ExperimentConfig,
+    stages: list[str],
+    source: str,
+    should_stop: Callable[[], str | None],
+    on_progress: Callable[[str, float, float], None] | None,
 ) -> tuple[Run, SimulationError | RunInterrupted | None]:
     """The stages of `run_dir.simulate` without its files."""
     from fcctl.experiment.run_dir import measure_stage, stage_config
@@ -281,7 +289,11 @@ def _in_memory(
     done: dict[str, StageRun] = {}
     error: SimulationError | RunInterrupted | None = None
     for name in stages:
-        outcome, metrics = measure_stage(stage_config(config, name), should_stop=should_stop)
+        outcome, metrics = measure_stage(
+            stage_config(config, name),
+            should_stop=should_stop,
+            on_progress=None if on_progress is None else partial(on_progress, name),
+        )
         metrics["log"] = None
         record = outcome.record
         done[name] = StageRun(
@@ -306,10 +318,18 @@ def _into_directory(
     out: Path,
     should_stop: Callable[[], str | None],
     overwrite: bool,
+    on_progress: Callable[[str, float, float], None] | None,
 ) -> tuple[Run, SimulationError | RunInterrupted | None]:
     from fcctl.experiment.run_dir import simulate as run_into
 
-    result = run_into(loaded, out, stages, should_stop=should_stop, overwrite=overwrite)
+    result = run_into(
+        loaded,
+        out,
+        stages,
+        should_stop=should_stop,
+        overwrite=overwrite,
+        on_progress=on_progress,
+    )
     summary = result.summary
     done = {
         name: StageRun(
