@@ -146,7 +146,8 @@ def test_a_run_in_memory_equals_the_written_run_read_back(
     assert memory.status == run.status == back.status == "complete"
     assert memory.config == run.config == back.config
     assert memory.config.controller.stage == "none"  # the run's config; each stage sets its own
-    assert list(memory.stages) == list(back.stages) == ["4.4"]
+    assert list(memory.stages) == list(back.stages) == list(back) == ["4.4"]
+    assert "4.4" in back and "none" not in back and len(back) == 1
     summary = json.loads((out / "summary.json").read_text())
     assert back.metrics == summary["stages"] == run.metrics
     assert results(memory.metrics["4.4"]) == results(back.metrics["4.4"])

@@ -24,7 +24,7 @@ if TYPE_CHECKING:
     import pandas
     from matplotlib.figure import Figure
 
-    from fcctl.config import ExperimentConfig
+    from fcctl.config import ExperimentConfig, LoadedExperiment
     from fcctl.signals import StageRecord
 
 
@@ -101,7 +101,8 @@ class StageRun:
 class Run:
     """A simulated experiment: its config, its status, and one `StageRun` per stage.
 
-    ``run["4.4"]`` is a stage; ``run.metrics["4.4"]`` its metrics.
+    ``run["4.4"]`` is a stage, ``run.metrics["4.4"]`` its metrics; iterating gives the stage
+    names, as a mapping does.
 
     Attributes:
         config: the experiment config, validated and resolved.
@@ -145,8 +146,12 @@ class Run:
     def __contains__(self, stage: object) -> bool:
         return stage in self.stages
 
-    def __iter__(self) -> Iterator[StageRun]:
-        return iter(self.stages.values())
+    def __iter__(self) -> Iterator[str]:
+        """The stage names, in the order they ran (as a mapping of stages iterates)."""
+        return iter(self.stages)
+
+    def __len__(self) -> int:
+        return len(self.stages)
 
     @property
     def metrics(self) -> dict[str, dict[str, Any]]:
@@ -307,13 +312,13 @@ def _in_memory(
         if outcome.error is not None:
             error = outcome.error
             break
-    status = COMPLETE if error is None else done[stages[len(done) - 1]].status
+    status = COMPLETE if error is None else done[name].status  # the stage that stopped it
     run = Run(config, status, done, error=None if error is None else str(error), source=source)
     return run, error
 
 
 def _into_directory(
-    loaded: Any,
+    loaded: LoadedExperiment,
     stages: list[str],
     out: Path,
     should_stop: Callable[[], str | None],
