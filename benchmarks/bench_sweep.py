@@ -36,7 +36,7 @@ def main() -> None:
     from fcctl.config import DEFAULT_EXPERIMENT, load_experiment
     from fcctl.experiment.run_dir import measure_stage
     from fcctl.schema.loader import shipped_configs
-    from fcctl.sweep import LocalExecutor, load_sweep, run_sweep
+    from fcctl.sweeps import LocalExecutor, load_sweep, run_sweep
 
     config = load_experiment(None).config
     measure_stage(config)  # warm: imports, URDF cache of the OS
@@ -74,7 +74,7 @@ def main() -> None:
                 )
                 times.append(time.perf_counter() - start)
                 assert result.complete == len(sweep.runs), result
-                from fcctl.sweep import read_records
+                from fcctl.sweeps import read_records
 
                 per_run += [r["wall_s"] for r in read_records(result.directory).values()]
             wall = statistics.median(times)

@@ -26,14 +26,14 @@ if TYPE_CHECKING:  # the names as mypy and editors see them
         Signals,
         StageRun,
         SweepResults,
+        compare,
         design_sensor,
         load_comparison_results,
         load_config,
         load_run,
         load_sweep_results,
-        run_comparison,
-        run_sweep,
         simulate,
+        sweep,
     )
     from fcctl.errors import ConfigError, FcctlError, RunInterrupted, SimulationError
 
@@ -50,14 +50,14 @@ __all__ = [
     "StageRun",
     "SweepResults",
     "__version__",
+    "compare",
     "design_sensor",
     "load_comparison_results",
     "load_config",
     "load_run",
     "load_sweep_results",
-    "run_comparison",
-    "run_sweep",
     "simulate",
+    "sweep",
 ]
 
 #: The exported names that `fcctl.errors` defines; `fcctl.api` defines the others.

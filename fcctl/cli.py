@@ -485,7 +485,7 @@ def sweep(
     """
     from fcctl.experiment.interrupt import stop_on_signals
     from fcctl.progress import SweepBar
-    from fcctl.sweep import DaskExecutor, Executor, LocalExecutor, load_sweep, run_sweep
+    from fcctl.sweeps import DaskExecutor, Executor, LocalExecutor, load_sweep, run_sweep
 
     output = _output(quiet, verbose, json)
     if workers is not None and scheduler is not None:
@@ -575,7 +575,7 @@ def compare(
     directory under DIR/runs/. Exit code 0 when every run completed, 1 when one failed or the
     comparison was interrupted, 2 on a bad spec.
     """
-    from fcctl.compare import load_comparison, run_comparison, table_text
+    from fcctl.comparisons import load_comparison, run_comparison, table_text
     from fcctl.experiment.interrupt import stop_on_signals
     from fcctl.progress import CountProgress
 

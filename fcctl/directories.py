@@ -1,10 +1,10 @@
 """The directories fcctl writes, told apart by the file that marks them, and their figures.
 
-    DIR/sweep.yaml     a sweep (`fcctl sweep`): figures by `fcctl.sweep.plot_sweep`
-    DIR/compare.yaml   a comparison (`fcctl compare`): `fcctl.compare.plot_comparison`
+    DIR/sweep.yaml     a sweep (`fcctl sweep`): figures by `fcctl.sweeps.plot_sweep`
+    DIR/compare.yaml   a comparison (`fcctl compare`): `fcctl.comparisons.plot_comparison`
     anything else      a run (`fcctl simulate`): `fcctl.plots.plot_run`
 
-This sits above fcctl.sweep and fcctl.compare (which read their directories and call the
+This sits above fcctl.sweeps and fcctl.comparisons (which read their directories and call the
 figure code in fcctl.plots), so that fcctl.plots never imports either of them. The sweep and
 comparison packages are imported only for their kind of directory, by name, so that a run
 is plotted without them.
@@ -27,8 +27,8 @@ COMPARE_FILE = "compare.yaml"
 #: Per kind of directory: the file that marks it, what it is, and the module and function
 #: that write its figures.
 PLOTTERS = (
-    (SWEEP_FILE, "sweep", "fcctl.sweep", "plot_sweep"),
-    (COMPARE_FILE, "comparison", "fcctl.compare", "plot_comparison"),
+    (SWEEP_FILE, "sweep", "fcctl.sweeps", "plot_sweep"),
+    (COMPARE_FILE, "comparison", "fcctl.comparisons", "plot_comparison"),
 )
 
 

@@ -16,7 +16,7 @@ from types import TracebackType
 from typing import TYPE_CHECKING, Any, Self
 
 if TYPE_CHECKING:
-    from fcctl.sweep.run import SweepProgress
+    from fcctl.sweeps.run import SweepProgress
 
 
 class Display:

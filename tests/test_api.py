@@ -361,7 +361,7 @@ def _sweep_spec() -> dict[str, Any]:
 
 def test_a_sweep_returns_its_table_as_results_csv_holds_it(tmp_path: Path) -> None:
     out = tmp_path / "sweep"
-    result = fcctl.run_sweep(_sweep_spec(), out, workers=1, overrides={"task.duration": 2.5})
+    result = fcctl.sweep(_sweep_spec(), out, workers=1, overrides={"task.duration": 2.5})
     assert (result.status, result.total, result.complete, result.pending) == (
         "complete",
         2,
@@ -375,13 +375,13 @@ def test_a_sweep_returns_its_table_as_results_csv_holds_it(tmp_path: Path) -> No
     assert table[0] == result.columns
     assert [row[1] for row in table[1:]] == [row["run_id"] for row in result.rows]
     assert fcctl.load_sweep_results(out) == result
-    again = fcctl.run_sweep(_sweep_spec(), out, workers=1, overrides={"task.duration": 2.5})
+    again = fcctl.sweep(_sweep_spec(), out, workers=1, overrides={"task.duration": 2.5})
     assert again.rows == result.rows  # resumed: nothing left to run, nothing run twice
 
 
 def test_a_bad_sweep_override_names_its_key(tmp_path: Path) -> None:
     with pytest.raises(ConfigError) as info:
-        fcctl.run_sweep(_sweep_spec(), tmp_path / "s", workers=1, overrides={"tool.mas": 1.0})
+        fcctl.sweep(_sweep_spec(), tmp_path / "s", workers=1, overrides={"tool.mas": 1.0})
     assert str(info.value.problems[0]).startswith("overrides['tool.mas']: tool.mas: unknown key")
     assert not (tmp_path / "s").exists()
 
@@ -400,7 +400,7 @@ def test_a_comparison_returns_its_table(tmp_path: Path) -> None:
         "keep": "metrics",
     }
     out = tmp_path / "compare"
-    result = fcctl.run_comparison(spec, out, workers=1)
+    result = fcctl.compare(spec, out, workers=1)
     assert result.status == "complete" and result.columns[:2] == ["variant", "status"]
     assert [row["variant"] for row in result.rows] == ["none", "4.4"]
     assert result.contrasts[0]["name"] == "compensation"

@@ -25,7 +25,7 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"control", "plant", "robot", "compiled", "logs"}),
     frozenset({"experiment"}),
     frozenset({"plots"}),
-    frozenset({"compare", "sweep"}),
+    frozenset({"comparisons", "sweeps"}),
     frozenset({"directories"}),
     frozenset({"cli", "bench", "progress", "__main__", "__init__", "api"}),
 )
@@ -37,7 +37,7 @@ SIDEWAYS = frozenset(
         ("plant", "robot"),  # the simulated world: the plant steps the robot's servo
         ("plant", "compiled"),
         ("robot", "compiled"),
-        ("compare", "sweep"),  # a comparison runs its variants as a sweep
+        ("comparisons", "sweeps"),  # a comparison runs its variants as a sweep
         ("cli", "bench"),
         ("cli", "progress"),  # the command line's progress displays
         ("__main__", "cli"),

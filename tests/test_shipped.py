@@ -12,12 +12,12 @@ import pytest
 from typer.testing import CliRunner
 
 from fcctl.cli import app
-from fcctl.compare import load_comparison
+from fcctl.comparisons import load_comparison
 from fcctl.config import load_experiment
 from fcctl.errors import ConfigError
 from fcctl.schema.shipped import catalogue, find_shipped, first_sentence, shipped_configs
 from fcctl.sensor_design import design_from_file
-from fcctl.sweep import load_sweep
+from fcctl.sweeps import load_sweep
 
 runner = CliRunner()
 REPO = Path(__file__).resolve().parents[1]

@@ -14,11 +14,11 @@ from fcctl.api.studies import (
     ComparisonResults,
     SensorDesignResult,
     SweepResults,
+    compare,
     design_sensor,
     load_comparison_results,
     load_sweep_results,
-    run_comparison,
-    run_sweep,
+    sweep,
 )
 from fcctl.api.tables import Series, Signals
 
@@ -33,12 +33,12 @@ __all__ = [
     "StageLike",
     "StageRun",
     "SweepResults",
+    "compare",
     "design_sensor",
     "load_comparison_results",
     "load_config",
     "load_run",
     "load_sweep_results",
-    "run_comparison",
-    "run_sweep",
     "simulate",
+    "sweep",
 ]

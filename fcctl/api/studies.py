@@ -25,10 +25,10 @@ if TYPE_CHECKING:
     import pandas
     from matplotlib.figure import Figure
 
-    from fcctl.compare import CompareSpec
+    from fcctl.comparisons import CompareSpec
     from fcctl.schema import YamlDocument
     from fcctl.sensor_design import SensorDesign, SensorDesignSpec
-    from fcctl.sweep import SweepProgress, SweepSpec
+    from fcctl.sweeps import SweepProgress, SweepSpec
 
 #: How a spec built in Python is named in messages.
 SPEC_OBJECT = "spec"
@@ -131,7 +131,7 @@ class SweepResults:
         columns: the table's columns, as in `results.csv`: index, run_id, the swept paths,
             seed, stage, status, error, the metrics, wall_s, worker (run_dir with keep: runs).
         rows: one dict per recorded run, by index.
-        stopped_by: the signal that stopped `run_sweep`, if one did.
+        stopped_by: the signal that stopped `sweep`, if one did.
     """
 
     name: str
@@ -156,12 +156,12 @@ class SweepResults:
 
     def save_figures(self) -> list[Path]:
         """Write the sweep's figures into DIR/figures/, as `fcctl plot DIR` does."""
-        from fcctl.sweep import plot_sweep
+        from fcctl.sweeps import plot_sweep
 
         return plot_sweep(self.directory)
 
 
-def run_sweep(
+def sweep(
     spec: str | os.PathLike[str] | SweepSpec | Mapping[str, Any],
     out: str | os.PathLike[str],
     *,
@@ -196,7 +196,7 @@ def run_sweep(
             holds the results so far.
     """
     from fcctl.experiment.interrupt import stop_on_signals
-    from fcctl.sweep import (
+    from fcctl.sweeps import (
         DaskExecutor,
         Executor,
         InProcessExecutor,
@@ -204,11 +204,11 @@ def run_sweep(
         SweepSpec,
         load_sweep,
     )
-    from fcctl.sweep import run_sweep as run
+    from fcctl.sweeps import run_sweep as run
 
     if workers is not None and scheduler is not None:
         raise ConfigError.single(
-            "run_sweep", "give either workers (local processes) or scheduler (Dask), not both"
+            "sweep", "give either workers (local processes) or scheduler (Dask), not both"
         )
     texts, names = override_texts(overrides)
     try:
@@ -241,7 +241,7 @@ def run_sweep(
 
 
 def load_sweep_results(directory: str | os.PathLike[str]) -> SweepResults:
-    """The results of a sweep directory (`fcctl sweep`, `run_sweep`), finished or not.
+    """The results of a sweep directory (`fcctl sweep`, `sweep`), finished or not.
 
     Raises:
         ConfigError: not a sweep directory.
@@ -250,8 +250,8 @@ def load_sweep_results(directory: str | os.PathLike[str]) -> SweepResults:
 
 
 def _sweep_results(directory: Path, stopped_by: str | None) -> SweepResults:
-    from fcctl.sweep.points import read_resolved
-    from fcctl.sweep.results import SPEC_FILE, SUMMARY_FILE, read_records, results_table
+    from fcctl.sweeps.points import read_resolved
+    from fcctl.sweeps.results import SPEC_FILE, SUMMARY_FILE, read_records, results_table
 
     if not (directory / SPEC_FILE).is_file():
         raise ConfigError.single(str(directory), f"not a sweep directory (no {SPEC_FILE})")
@@ -324,18 +324,18 @@ class ComparisonResults:
 
     def table_text(self) -> str:
         """The table as `fcctl compare` prints it (the axis in its display unit)."""
-        from fcctl.compare import table_text
+        from fcctl.comparisons import table_text
 
         return table_text(self.summary)
 
     def save_figures(self) -> list[Path]:
         """Write the comparison's figures into its directory, as `fcctl plot DIR` does."""
-        from fcctl.compare import plot_comparison
+        from fcctl.comparisons import plot_comparison
 
         return plot_comparison(self.directory)
 
 
-def run_comparison(
+def compare(
     spec: str | os.PathLike[str] | CompareSpec | Mapping[str, Any],
     out: str | os.PathLike[str],
     *,
@@ -362,8 +362,8 @@ def run_comparison(
         RunInterrupted: stopped before every run ended (with `check`); its `run` holds the
             results so far.
     """
-    from fcctl.compare import CompareSpec, load_comparison
-    from fcctl.compare import run_comparison as run
+    from fcctl.comparisons import CompareSpec, load_comparison
+    from fcctl.comparisons import run_comparison as run
     from fcctl.experiment.interrupt import stop_on_signals
 
     texts, names = override_texts(overrides)
@@ -382,12 +382,12 @@ def run_comparison(
 
 
 def load_comparison_results(directory: str | os.PathLike[str]) -> ComparisonResults:
-    """The results of a comparison directory (`fcctl compare`, `run_comparison`).
+    """The results of a comparison directory (`fcctl compare`, `compare`).
 
     Raises:
         ConfigError: not a finished comparison directory.
     """
-    from fcctl.compare.run import SPEC_FILE, SUMMARY_FILE
+    from fcctl.comparisons.run import SPEC_FILE, SUMMARY_FILE
 
     path = Path(directory)
     if not (path / SPEC_FILE).is_file():

@@ -12,7 +12,7 @@ PNG and PDF into the run directory, named after the paper figure it reproduces
     fcctl.plots.sensor       the layout of a sensor design (paper §5, Fig. 7)
 
 The sweep and comparison figures take plain data (the records, the summary); reading those
-directories is `fcctl.sweep` and `fcctl.compare`, which call down here, never the reverse
+directories is `fcctl.sweeps` and `fcctl.comparisons`, which call down here, never the reverse
 (`fcctl.directories.plot_directory` tells the kinds of directory apart for `fcctl plot`).
 
 matplotlib is imported only inside the functions that draw (Agg canvas, no pyplot state).

@@ -8,7 +8,7 @@
 
 Each as PNG and PDF in the comparison directory; matplotlib on an Agg canvas, never shown.
 The data are plain: the comparison's summary.json and resolved spec (compare.yaml) as dicts;
-`fcctl.compare.plot_comparison` reads them from a comparison directory and hands them here.
+`fcctl.comparisons.plot_comparison` reads them from a comparison directory and hands them here.
 """
 
 from __future__ import annotations

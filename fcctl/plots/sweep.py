@@ -7,7 +7,7 @@ point where every seed failed is a gap, counted in the title). matplotlib on an 
 never shown (no pyplot state).
 
 The data are plain: the resolved spec (`sweep.yaml` as a dict) and the run records (one dict
-per run, as `fcctl.sweep.results` writes them); `fcctl.sweep.plot_sweep` reads them from a
+per run, as `fcctl.sweeps.results` writes them); `fcctl.sweeps.plot_sweep` reads them from a
 sweep directory and hands them here.
 """
 

@@ -15,7 +15,7 @@ from ruamel.yaml import YAML
 
 from fcctl.config import load_experiment, resolved_yaml
 from fcctl.sensor_design import SensorDesignSpec
-from fcctl.sweep import SweepSpec
+from fcctl.sweeps import SweepSpec
 
 
 def test_an_invalid_field_value_is_refused(point_surface_path: Path) -> None:

@@ -55,7 +55,7 @@ def test_plot_of_a_sweep_directory_without_sweep_plots_exits_2(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     (tmp_path / "sweep.yaml").write_text("name: s\n")
-    monkeypatch.setitem(sys.modules, "fcctl.sweep", None)
+    monkeypatch.setitem(sys.modules, "fcctl.sweeps", None)
     result = runner.invoke(app, ["plot", str(tmp_path)])
     assert result.exit_code == 2
     assert "sweep plots are not available" in result.stderr

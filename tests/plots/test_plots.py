@@ -362,7 +362,7 @@ def test_a_sweep_directory_without_sweep_plots_is_a_config_error(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     (tmp_path / "sweep.yaml").write_text("name: s\n")
-    monkeypatch.setitem(sys.modules, "fcctl.sweep", None)  # as if not installed
+    monkeypatch.setitem(sys.modules, "fcctl.sweeps", None)  # as if not installed
     with pytest.raises(ConfigError, match="sweep plots are not available") as info:
         plot_directory(tmp_path)
     assert info.value.problems[0].location.source == str(tmp_path)
@@ -373,9 +373,9 @@ def test_a_sweep_directory_goes_to_the_sweep_plots(
 ) -> None:
     (tmp_path / "sweep.yaml").write_text("name: s\n")
     calls: list[Path] = []
-    module = types.ModuleType("fcctl.sweep")
+    module = types.ModuleType("fcctl.sweeps")
     module.plot_sweep = lambda directory: calls.append(directory) or [directory / "a.png"]  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "fcctl.sweep", module)
+    monkeypatch.setitem(sys.modules, "fcctl.sweeps", module)
     assert plot_directory(tmp_path) == [tmp_path / "a.png"]
     assert calls == [tmp_path]
     # any other directory goes to plot_run

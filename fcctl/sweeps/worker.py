@@ -54,7 +54,7 @@ def execute(task: RunTask, should_stop: StopCheck | None = None) -> RunOutcome:
     An interrupted run (`should_stop` said so) is INTERRUPTED: not a result, to be run again.
     """
     from fcctl.errors import FcctlError
-    from fcctl.sweep.points import flatten
+    from fcctl.sweeps.points import flatten
 
     start = time.perf_counter()
     try:

@@ -171,7 +171,7 @@ def plot_sweep(directory: Path) -> list[Path]:
         PlotError: not a sweep directory, no run recorded, or not one or two swept axes.
     """
     from fcctl.plots.sweep import PlotError, write_sweep_figures
-    from fcctl.sweep.points import read_resolved
+    from fcctl.sweeps.points import read_resolved
 
     directory = Path(directory)
     spec_file = directory / SPEC_FILE

@@ -39,7 +39,7 @@ DottedPath = Annotated[
     ),
 ]
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
-#: The metrics a study collects (names of `fcctl.sweep.points.available_metrics`).
+#: The metrics a study collects (names of `fcctl.sweeps.points.available_metrics`).
 MetricNames = Annotated[list[str], Field(min_length=1)]
 
 

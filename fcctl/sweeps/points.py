@@ -35,7 +35,7 @@ from fcctl.schema.loader import (
     validate,
 )
 from fcctl.schema.shipped import find_shipped
-from fcctl.sweep.spec import SweepSpec
+from fcctl.sweeps.spec import SweepSpec
 
 #: At most this many distinct problems are reported from the runs' validation.
 MAX_PROBLEMS = 20

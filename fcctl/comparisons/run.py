@@ -8,7 +8,7 @@
 
 Every run's config is built and validated before anything runs: a bad override or axis value
 is a located `ConfigError` (exit 2), never a failed run. Runs execute on local worker
-processes (`fcctl.sweep.executors`), so the same spec gives the same numbers however many
+processes (`fcctl.sweeps.executors`), so the same spec gives the same numbers however many
 workers there are.
 """
 
@@ -24,14 +24,14 @@ from typing import Any
 
 from ruamel.yaml import YAMLError
 
-from fcctl.compare.spec import CompareSpec
+from fcctl.comparisons.spec import CompareSpec
 from fcctl.config import load_experiment
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError, Problem
 from fcctl.files import slug, write_atomic
 from fcctl.schema.loader import YamlDocument, dump_yaml, read_yaml, validate
 from fcctl.status import COMPLETE, FAILED, INTERRUPTED, PENDING
-from fcctl.sweep.points import (
+from fcctl.sweeps.points import (
     config_file,
     flow,
     located_overrides,
@@ -40,8 +40,8 @@ from fcctl.sweep.points import (
     read_resolved,
     run_id,
 )
-from fcctl.sweep.results import write_csv
-from fcctl.sweep.worker import RunOutcome, RunTask, StopCheck
+from fcctl.sweeps.results import write_csv
+from fcctl.sweeps.worker import RunOutcome, RunTask, StopCheck
 
 SPEC_FILE = "compare.yaml"
 SUMMARY_FILE = "summary.json"
@@ -163,7 +163,7 @@ def run_comparison(
         ConfigError: `out` exists and is not empty (without `overwrite`), or is a file.
     """
     from fcctl.experiment.run_dir import prepare_directory
-    from fcctl.sweep.executors import InProcessExecutor, LocalExecutor
+    from fcctl.sweeps.executors import InProcessExecutor, LocalExecutor
 
     prepare_directory(out, overwrite)
     spec = comparison.spec

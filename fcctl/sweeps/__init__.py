@@ -5,22 +5,22 @@
     plot_sweep(Path("runs/friction"))                              # into DIR/figures/
 
 Every finished run is recorded at once under DIR/points/; running the same sweep into the same
-directory again does only what is missing. See `fcctl.sweep.results` for the directory layout.
+directory again does only what is missing. See `fcctl.sweeps.results` for the directory layout.
 """
 
 from __future__ import annotations
 
-from fcctl.sweep.executors import (
+from fcctl.sweeps.executors import (
     DaskExecutor,
     Executor,
     ExecutorError,
     InProcessExecutor,
     LocalExecutor,
 )
-from fcctl.sweep.points import Run, Sweep, available_metrics, load_sweep
-from fcctl.sweep.results import is_sweep_directory, plot_sweep, read_records
-from fcctl.sweep.run import SweepProgress, SweepResult, run_sweep, write_tables
-from fcctl.sweep.spec import AxisSpec, RandomSpec, RangeSpec, SweepSpec
+from fcctl.sweeps.points import Run, Sweep, available_metrics, load_sweep
+from fcctl.sweeps.results import is_sweep_directory, plot_sweep, read_records
+from fcctl.sweeps.run import SweepProgress, SweepResult, run_sweep, write_tables
+from fcctl.sweeps.spec import AxisSpec, RandomSpec, RangeSpec, SweepSpec
 
 __all__ = [
     "AxisSpec",

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from fcctl.plots.sweep import PlotError, aggregate, grid_mean, swept_axes
-from fcctl.sweep import InProcessExecutor, load_sweep, plot_sweep, read_records, run_sweep
-from fcctl.sweep.points import read_resolved
+from fcctl.sweeps import InProcessExecutor, load_sweep, plot_sweep, read_records, run_sweep
+from fcctl.sweeps.points import read_resolved
 
 from .conftest import METRICS, SHORT
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from fcctl.errors import ConfigError
-from fcctl.sweep import available_metrics, load_sweep
+from fcctl.sweeps import available_metrics, load_sweep
 
 from .conftest import METRICS, SHORT
 

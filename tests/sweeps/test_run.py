@@ -16,7 +16,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from fcctl.errors import ConfigError
-from fcctl.sweep import (
+from fcctl.sweeps import (
     DaskExecutor,
     InProcessExecutor,
     LocalExecutor,
@@ -25,7 +25,7 @@ from fcctl.sweep import (
     read_records,
     run_sweep,
 )
-from fcctl.sweep.worker import RunOutcome, RunTask, StopCheck
+from fcctl.sweeps.worker import RunOutcome, RunTask, StopCheck
 
 from .conftest import METRICS, SHORT
 

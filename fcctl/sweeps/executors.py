@@ -2,7 +2,7 @@
 
 Every executor takes the tasks still to do and yields an outcome as each run finishes, in
 whatever order they finish; the sweep records each one as it arrives. All of them call
-`fcctl.sweep.worker.execute`, so a spec gives the same numbers whichever executor runs it.
+`fcctl.sweeps.worker.execute`, so a spec gives the same numbers whichever executor runs it.
 
 Stopping: when `should_stop` returns a signal name, an executor submits nothing more, asks the
 runs in flight to stop (local processes stop at their next interface cycle; Dask futures are
@@ -28,7 +28,7 @@ from typing import Any, Protocol
 
 from fcctl.errors import FcctlError
 from fcctl.status import FAILED
-from fcctl.sweep.worker import RunOutcome, RunTask, StopCheck, execute
+from fcctl.sweeps.worker import RunOutcome, RunTask, StopCheck, execute
 
 #: The error of a run that killed its worker process.
 WORKER_DIED = "the worker process died during this run (killed, out of memory or a crash)"

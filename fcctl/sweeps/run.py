@@ -19,9 +19,9 @@ from fcctl.config import resolved_yaml
 from fcctl.errors import ConfigError
 from fcctl.files import write_atomic
 from fcctl.status import COMPLETE, FAILED, INCOMPLETE, INTERRUPTED
-from fcctl.sweep.executors import Executor, LocalExecutor
-from fcctl.sweep.points import Run, Sweep, read_resolved
-from fcctl.sweep.results import (
+from fcctl.sweeps.executors import Executor, LocalExecutor
+from fcctl.sweeps.points import Run, Sweep, read_resolved
+from fcctl.sweeps.results import (
     BASE_FILE,
     CSV_FILE,
     PARQUET_FILE,
@@ -35,7 +35,7 @@ from fcctl.sweep.results import (
     write_parquet,
     write_record,
 )
-from fcctl.sweep.worker import RunOutcome, RunTask, StopCheck
+from fcctl.sweeps.worker import RunOutcome, RunTask, StopCheck
 
 
 @dataclass(frozen=True)

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fcctl.compare import load_comparison, plot_comparison, run_comparison
-from fcctl.compare.run import contrast
+from fcctl.comparisons import load_comparison, plot_comparison, run_comparison
+from fcctl.comparisons.run import contrast
 from fcctl.directories import plot_directory
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"

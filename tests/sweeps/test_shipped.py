@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from fcctl.sweep import load_sweep
+from fcctl.sweeps import load_sweep
 from tests.conftest import CONFIGS
 
 STUDY_METRICS = ["desired_beta_drift_mrad", "desired_x_drift_mm", "normal_force_final_error"]

@@ -4,12 +4,12 @@
     result = run_comparison(comparison, Path("runs/t0"), workers=2)
     plot_comparison(Path("runs/t0"))                   # figures: fcctl.plots.comparison
 
-See `fcctl.compare.run` for the directory layout and `fcctl.compare.spec` for the spec.
+See `fcctl.comparisons.run` for the directory layout and `fcctl.comparisons.spec` for the spec.
 """
 
 from __future__ import annotations
 
-from fcctl.compare.run import (
+from fcctl.comparisons.run import (
     CompareResult,
     CompareRun,
     Comparison,
@@ -19,7 +19,7 @@ from fcctl.compare.run import (
     run_comparison,
     table_text,
 )
-from fcctl.compare.spec import CompareSpec
+from fcctl.comparisons.spec import CompareSpec
 
 __all__ = [
     "CompareResult",

@@ -27,7 +27,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, model_validator
 
 from fcctl.schema import Model
-from fcctl.sweep.spec import DottedPath, MetricNames, require_not_fixed, require_unique
+from fcctl.sweeps.spec import DottedPath, MetricNames, require_not_fixed, require_unique
 
 #: The signals a time-series figure can show, one panel each (fcctl.plots.time_series.SIGNALS).
 Signal = Literal["normal_force", "pose_error", "modification", "tracking", "interface"]
