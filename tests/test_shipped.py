@@ -204,3 +204,13 @@ def test_the_catalogue_covers_every_shipped_folder() -> None:
     folders = {p.name for p in SHIPPED.iterdir() if p.is_dir()}
     assert {c.name.split("/")[0] for c in catalogue()} == folders
     assert all(c.kind != "file" for c in catalogue())
+
+
+def test_a_design_from_a_shipped_name_names_the_file_it_was_computed_from(
+    tmp_path, monkeypatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    result = runner.invoke(app, ["design-sensor", "sensors/large_scale_2x3", "-o", "out"])
+    assert result.exit_code == 0, result.output
+    header = (tmp_path / "out" / "sensor.yaml").read_text()
+    assert str(SHIPPED.resolve() / "sensors" / "large_scale_2x3.yaml") in header

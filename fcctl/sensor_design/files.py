@@ -203,8 +203,8 @@ def write_sensor_design(spec_path: str | Path, out_dir: str | Path) -> WrittenDe
     Raises:
         ConfigError: bad spec (located) or an output directory that cannot be written.
     """
-    design = design_from_file(spec_path)
-    return write_design(design, out_dir, str(Path(spec_path).resolve()))
+    doc = read_yaml(spec_path)  # its source is the file read: a shipped one for a name
+    return write_design(design_from_document(doc), out_dir, str(Path(doc.source).resolve()))
 
 
 def write_design(design: SensorDesign, out_dir: str | Path, source: str) -> WrittenDesign:
