@@ -13,15 +13,16 @@ pentadiagonal and depends only on K, D, M, n and T0.
 
 It is here, and not in fcctl.control.impedance (which solves it every cycle), because the
 config rejects K, D, M that make it singular when it is loaded (`fcctl.config.checks`), and
-the config depends on nothing above it.
+the config depends on nothing above it. Its regularity check factorises in Python (see
+`cholesky_pivots`), so that loading a config does not import scipy.linalg (~0.14 s of start-up).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 
 import numpy as np
-from scipy.linalg import LinAlgError, cholesky_banded
 
 from fcctl.config.common import AXES6
 
@@ -78,6 +79,36 @@ def normal_equations(
     return band, past
 
 
+def cholesky_pivots(band: np.ndarray) -> np.ndarray | None:
+    """The squared diagonal of U in N = UᵀU, N pentadiagonal in upper banded storage (3, n),
+    as `normal_equations` returns it; None when N is not positive definite.
+
+    The column-by-column factorisation of LAPACK's dpbtf2 (what
+    `scipy.linalg.cholesky_banded` runs for a bandwidth of 2), written out: O(n) like it,
+    under 1 ms for the largest horizon (n = 2001), and equal to scipy's to round-off (scipy's
+    OpenBLAS fuses the update's multiply-add; tests/control/test_impedance.py).
+    """
+    second, first, diagonal = (row.tolist() for row in band)  # N[j−2,j], N[j−1,j], N[j,j]
+    size = len(diagonal)
+    pivots = []
+    for j in range(size):
+        a = diagonal[j]
+        if a <= 0.0:  # as dpbtf2: not positive definite (a NaN goes on, as there)
+            return None
+        u = math.sqrt(a)
+        pivots.append(u * u)
+        scale = 1.0 / u
+        # Row j of U right of the diagonal, then the rank-1 update of the trailing block.
+        r1 = first[j + 1] * scale if j + 1 < size else 0.0
+        r2 = second[j + 2] * scale if j + 2 < size else 0.0
+        if j + 1 < size:
+            diagonal[j + 1] -= r1 * r1
+        if j + 2 < size:
+            first[j + 2] -= r1 * r2
+            diagonal[j + 2] -= r2 * r2
+    return np.array(pivots)
+
+
 def singular_axes(
     stiffness: np.ndarray,
     damping: np.ndarray,
@@ -93,12 +124,10 @@ def singular_axes(
             problems.append(f"{axis}: K = D = M = 0 leaves ʳx_d free (no equation pins it)")
             continue
         band, _ = normal_equations(K, D, M, horizon, period)
-        try:
-            factor = cholesky_banded(band, lower=False, check_finite=False)
-        except LinAlgError:
+        pivots = cholesky_pivots(band)
+        if pivots is None:
             problems.append(f"{axis}: the normal matrix is not positive definite")
             continue
-        pivots = factor[2] ** 2
         ratio = float(pivots.min() / pivots.max())
         if not ratio > RCOND_LIMIT:
             problems.append(

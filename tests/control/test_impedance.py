@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import itertools
+from decimal import Decimal, localcontext
 from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.linalg import LinAlgError, cholesky_banded
 
-from fcctl.config import load_experiment
+from fcctl.config import impedance_equations, load_experiment
+from fcctl.config.impedance_equations import AXES6, cholesky_pivots, normal_equations
 from fcctl.control.impedance import ImpedanceAdaptation, singular_axes
 from fcctl.experiment.run_dir import measure_stage
 from fcctl.experiment.runner import run_stage
@@ -125,6 +129,140 @@ def test_K_zero_with_damping_or_inertia_is_regular() -> None:
     pin every future value through u_{−1}: not singular."""
     assert singular_axes(np.zeros(6), np.full(6, 0.1), np.zeros(6), 10, T0) == []
     assert singular_axes(np.zeros(6), np.zeros(6), np.full(6, 0.01), 10, T0) == []
+
+
+def scipy_singular_axes(
+    stiffness: np.ndarray, damping: np.ndarray, inertia: np.ndarray, horizon: int, period: float
+) -> list[str]:
+    """Reference: `singular_axes` as it was written with scipy's banded Cholesky (LAPACK
+    dpbtrf), before the config path stopped importing scipy."""
+    problems = []
+    for j, axis in enumerate(AXES6):
+        K, D, M = float(stiffness[j]), float(damping[j]), float(inertia[j])
+        if K == 0.0 and D == 0.0 and M == 0.0:
+            problems.append(f"{axis}: K = D = M = 0 leaves ʳx_d free (no equation pins it)")
+            continue
+        band, _ = normal_equations(K, D, M, horizon, period)
+        try:
+            factor = cholesky_banded(band, lower=False, check_finite=False)
+        except LinAlgError:
+            problems.append(f"{axis}: the normal matrix is not positive definite")
+            continue
+        pivots = factor[2] ** 2
+        ratio = float(pivots.min() / pivots.max())
+        if not ratio > impedance_equations.RCOND_LIMIT:
+            problems.append(
+                f"{axis}: numerically singular (Cholesky pivot ratio {ratio:.2g}, K = {K:g}, "
+                f"D = {D:g} s, M = {M:g} s²)"
+            )
+    return problems
+
+
+#: K [-], D [s], M [s²], n_imp, T0 [s]: the shipped configs' horizons (8, 50), the limits of
+#: the field (1, 2000), and parameter mixes from well conditioned to a pivot ratio of 1e-10.
+PIVOT_GRID = list(
+    itertools.product(
+        (0.0, 1e-6, 1.0, 3.0, 1e3),
+        (0.0, 1e-5, 0.1, 50.0),
+        (0.0, 1e-7, 0.01, 100.0),
+        (1, 2, 8, 50, 400, 2000),
+        (1e-3, 0.01),
+    )
+)
+
+
+def exact_pivots(band: np.ndarray) -> np.ndarray:
+    """Reference: the pivots of the same factorisation in 60-digit decimal arithmetic."""
+    with localcontext() as context:
+        context.prec = 60
+        second, first, diagonal = ([Decimal(float(x)) for x in row] for row in band)
+        size = len(diagonal)
+        for j in range(size):
+            u = diagonal[j].sqrt()
+            r1 = first[j + 1] / u if j + 1 < size else Decimal(0)
+            r2 = second[j + 2] / u if j + 2 < size else Decimal(0)
+            if j + 1 < size:
+                diagonal[j + 1] -= r1 * r1
+            if j + 2 < size:
+                first[j + 2] -= r1 * r2
+                diagonal[j + 2] -= r2 * r2
+        return np.array([float(d) for d in diagonal])
+
+
+def pivot_tolerance(pivots: np.ndarray) -> float:
+    """Relative round-off of the pivots of a factorisation in doubles: with a pivot ratio r
+    the smallest pivot is the difference of terms ~1/r larger, so it carries ~eps/r."""
+    return 64 * np.finfo(float).eps * float(pivots.max() / pivots.min())
+
+
+def test_cholesky_pivots_are_those_of_scipys_banded_cholesky() -> None:
+    """The Python factorisation against scipy.linalg.cholesky_banded (dpbtrf) on the grid.
+
+    Equal to round-off: the order of operations is dpbtf2's, but OpenBLAS fuses the
+    multiply-add of the trailing update (one rounding instead of two), so an ill-conditioned
+    DOF's smallest pivots differ by its round-off (see the next test: both are that close to
+    the exact ones). The pivot ratio the check prints is equal to its printed digits.
+    """
+    for K, D, M, n, period in PIVOT_GRID:
+        if K == D == M == 0.0:
+            continue
+        band, _ = normal_equations(K, D, M, n, period)
+        expected = cholesky_banded(band, lower=False, check_finite=False)[2] ** 2
+        pivots = cholesky_pivots(band)
+        assert pivots is not None
+        np.testing.assert_allclose(pivots, expected, rtol=pivot_tolerance(expected), atol=0)
+        ratio, expected_ratio = pivots.min() / pivots.max(), expected.min() / expected.max()
+        assert f"{ratio:.2g}" == f"{expected_ratio:.2g}"
+
+
+@pytest.mark.parametrize(
+    "K_D_M_n",
+    [(1.0, 0.1, 0.01, 50), (0.0, 0.0, 1.0, 500), (0.0, 0.1, 100.0, 2000), (0.0, 0.0, 1e-3, 2000)],
+)
+def test_both_factorisations_are_within_round_off_of_the_exact_pivots(K_D_M_n) -> None:
+    """Well conditioned (pivot ratio 3e-4) to the worst of the field's range (7e-11)."""
+    band, _ = normal_equations(*K_D_M_n, T0)
+    exact = exact_pivots(band)
+    scipys = cholesky_banded(band, lower=False, check_finite=False)[2] ** 2
+    for pivots in (cholesky_pivots(band), scipys):
+        assert pivots is not None
+        np.testing.assert_allclose(pivots, exact, rtol=pivot_tolerance(exact), atol=0)
+
+
+@pytest.mark.parametrize(
+    "band",
+    [
+        [[0.0, 0.0], [0.0, 2.0], [1.0, 1.0]],  # [[1, 2], [2, 1]]: indefinite
+        [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1.0, -1.0, 1.0]],  # a negative diagonal entry
+        [[0.0, 0.0, 1.0], [0.0, 1.0, 1.0], [1.0, 1.0, 1.0]],  # fails at the last column
+        [[0.0, 0.0], [0.0, 0.0], [0.0, 1.0]],  # singular: a zero pivot
+    ],
+)
+def test_cholesky_pivots_reject_what_scipy_rejects(band) -> None:
+    with pytest.raises(LinAlgError):
+        cholesky_banded(np.array(band), lower=False, check_finite=False)
+    assert cholesky_pivots(np.array(band)) is None
+
+
+def test_singular_axes_says_what_the_scipy_version_said(monkeypatch) -> None:
+    """The messages on the grid (its K, D, M six DOFs at a time, per horizon and period); with
+    the pivot-ratio limit raised, the grid's ill-conditioned DOFs are reported too, ratio
+    digits included."""
+    groups: dict[tuple[int, float], list[tuple[float, float, float]]] = {}
+    for K, D, M, n, period in PIVOT_GRID:
+        if n <= 400:  # the longest horizons cost seconds here, and add no other case
+            groups.setdefault((n, period), []).append((K, D, M))
+    for limit in (impedance_equations.RCOND_LIMIT, 1e-4):
+        monkeypatch.setattr(impedance_equations, "RCOND_LIMIT", limit)
+        reported = 0
+        for (n, period), dofs in groups.items():
+            for start in range(0, len(dofs), 6):
+                chunk = (dofs[start:] + dofs)[:6]  # the last one filled up from the start
+                K, D, M = (np.array(v) for v in zip(*chunk, strict=True))
+                problems = singular_axes(K, D, M, n, period)
+                assert problems == scipy_singular_axes(K, D, M, n, period)
+                reported += sum("numerically singular" in p for p in problems)
+        assert reported > 0 if limit == 1e-4 else reported == 0
 
 
 SHORT_CONTOUR = [
