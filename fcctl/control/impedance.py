@@ -22,7 +22,6 @@ Aᵀb = K ʳx_e + u_{−1} c, with c precomputed.
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import cho_solve_banded, cholesky_banded
 
 # The problem's rows and normal equations live with the config, which checks them on load.
 from fcctl.config.impedance_equations import (
@@ -64,6 +63,11 @@ class ImpedanceAdaptation:
         problems = singular_axes(stiffness, damping, inertia, horizon, period)
         if problems:
             raise ValueError("; ".join(problems))
+        # scipy.linalg here, not at the top: it costs ~0.15 s of start-up, and a controller
+        # without the adaptation (the default) does not use it.
+        from scipy.linalg import cho_solve_banded, cholesky_banded
+
+        self._cho_solve_banded = cho_solve_banded
         self.size = horizon + 1
         self.stiffness = np.asarray(stiffness, dtype=float).reshape(6, 1)
         bands, pasts = zip(
@@ -83,5 +87,5 @@ class ImpedanceAdaptation:
         """ʳx_d(k..k+n) for the explicit modifications ʳx_e(k..k+n), shape (6, n + 1), and
         the past value ʳx_d(k−1), shape (6,)."""
         rhs = self.stiffness * explicit + past[:, None] * self.past
-        u = cho_solve_banded((self.factor, False), rhs.reshape(-1), check_finite=False)
+        u = self._cho_solve_banded((self.factor, False), rhs.reshape(-1), check_finite=False)
         return np.asarray(u).reshape(6, self.size)
