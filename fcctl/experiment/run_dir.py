@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import statistics
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import partial
@@ -64,8 +65,8 @@ def measure_stage(
     metrics = stage_metrics(outcome.record, config, object_normal(config))
     metrics["timing"] = {
         "wall_s": outcome.wall_seconds,
-        "controller_cycle_median_us": (
-            1e6 * float(np.median(outcome.controller_seconds))
+        "controller_cycle_median_us": (  # not np.median: it imports numpy.ma (7 ms)
+            1e6 * float(statistics.median(outcome.controller_seconds))
             if len(outcome.controller_seconds)
             else None
         ),
