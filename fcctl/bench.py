@@ -1,24 +1,58 @@
 """Benchmarks of the main job: the 12 s point-surface experiment (medians, never timed tests).
 
-Printed figures: simulation and log-writing time per run, the controller cycle, the start-up
-of `fcctl --help`, and two same-process baselines: the same run with `plant.engine: python`
-(the Python reference of the compiled kernels, which the ratio says how much slower it is),
-and the bare Pinocchio loop (forward dynamics and integration of the same 12-DOF plant model
-in Python, no controller, no contact, no recording), the floor a Python loop around Pinocchio
-cannot go below.
+Printed figures: simulation and log-writing time per run, the controller cycle, two
+same-process baselines: the same run with `plant.engine: python` (the Python reference of the
+compiled kernels, which the ratio says how much slower it is), and the bare Pinocchio loop
+(forward dynamics and integration of the same 12-DOF plant model in Python, no controller, no
+contact, no recording), the floor a Python loop around Pinocchio cannot go below; and the
+start-up: whole `fcctl --help`, `fcctl validate` and `fcctl simulate` processes against their
+limits, the last as a multiple of the same run in this process.
 """
 
 from __future__ import annotations
 
+import importlib.util
+import os
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+#: Start-ups per command; the limits below are for their median.
+STARTUP_RUNS = 7
+#: Whole-process limits [s] of `fcctl --help` and `fcctl validate` (the default config).
+HELP_LIMIT_S = 0.2
+VALIDATE_LIMIT_S = 0.3
+#: A whole `fcctl simulate` process of the 12 s experiment, at most this multiple of the
+#: in-process simulation + log writing of the same run (`BenchResult.total_s`).
+SIMULATE_LIMIT_RATIO = 1.3
+SIMULATE_COMMAND = "fcctl simulate"
+
+
+@dataclass(frozen=True)
+class StartupTime:
+    """A whole `fcctl` process: median wall time [s] of `runs` start-ups, and its limit [s]."""
+
+    command: str
+    median_s: float
+    limit_s: float
+    runs: int
+
+    @property
+    def met(self) -> bool:
+        return self.median_s <= self.limit_s
+
+    def line(self) -> str:
+        verdict = "met" if self.met else "NOT met"
+        return (
+            f"  {self.command:19s} {self.median_s:8.3f} s   limit {self.limit_s:6.3f} s   {verdict}"
+        )
 
 
 @dataclass(frozen=True)
@@ -33,7 +67,10 @@ class BenchResult:
     messages: int
     baseline_loop_s: float
     python_engine_s: float
-    help_s: float
+    #: `fcctl --help`, `fcctl validate`, `fcctl simulate` (see `startup_times`).
+    startup: tuple[StartupTime, ...]
+    #: What made the start-ups slower than after an install, if anything (`bytecode_note`).
+    startup_note: str | None = None
 
     def lines(self) -> list[str]:
         return [
@@ -49,8 +86,25 @@ class BenchResult:
             "compiled one)",
             f"  bare Pinocchio loop {self.baseline_loop_s:8.3f} s   (aba + integrate in a Python "
             "loop, nothing else)",
-            f"fcctl --help          {self.help_s:8.3f} s   (median of {self.runs} start-ups)",
+            *self.startup_lines(),
         ]
+
+    def startup_lines(self) -> list[str]:
+        """The start-up section: one line per command, the limit and whether it is met."""
+        runs = self.startup[0].runs if self.startup else 0
+        lines = [
+            f"start-up, whole processes ({Path(sys.executable).name} -m fcctl ..., median of "
+            f"{runs} each):"
+        ]
+        for entry in self.startup:
+            line = entry.line()
+            if entry.command == SIMULATE_COMMAND:
+                ratio = entry.median_s / self.total_s
+                line += f"   ({ratio:.2f} × the total per run; limit {SIMULATE_LIMIT_RATIO:.2f} ×)"
+            lines.append(line)
+        if self.startup_note:
+            lines.append(f"  ({self.startup_note})")
+        return lines
 
 
 def _baseline_loop(steps: int) -> float:
@@ -72,14 +126,55 @@ def _baseline_loop(steps: int) -> float:
     return time.perf_counter() - start
 
 
-def _help_time() -> float:
+def _process_time(args: Sequence[str], cwd: Path) -> float:
+    """Wall time [s] of one whole `python -m fcctl ARGS` process, output captured; it runs
+    the fcctl this process runs (its checkout first on the path), from the directory `cwd`."""
+    root = str(Path(__file__).resolve().parent.parent)
+    path = os.environ.get("PYTHONPATH")
+    env = {**os.environ, "PYTHONPATH": root if not path else f"{root}{os.pathsep}{path}"}
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "fcctl", "--help"], check=True, capture_output=True)
+    subprocess.run(
+        [sys.executable, "-m", "fcctl", *args], check=True, capture_output=True, cwd=cwd, env=env
+    )
     return time.perf_counter() - start
 
 
-def run_benchmarks(runs: int = 5) -> BenchResult:
-    """Run the paper's point-surface experiment `runs` times and measure each part."""
+def startup_times(in_process_s: float, runs: int = STARTUP_RUNS) -> tuple[StartupTime, ...]:
+    """Median wall time of `runs` whole processes each of `fcctl --help`, `fcctl validate`
+    (the default config) and `fcctl simulate --out DIR` (the default 12 s experiment, a fresh
+    DIR each time); the simulate limit is `SIMULATE_LIMIT_RATIO` × `in_process_s`, the same
+    run's simulation + log writing in this process [s]."""
+    commands = (
+        ("fcctl --help", ("--help",), HELP_LIMIT_S),
+        ("fcctl validate", ("validate",), VALIDATE_LIMIT_S),
+        (SIMULATE_COMMAND, ("simulate", "--out", "RUN"), SIMULATE_LIMIT_RATIO * in_process_s),
+    )
+    times: list[StartupTime] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        for name, args, limit in commands:
+            medians = []
+            for k in range(runs):
+                run_args = [f"run{k}" if a == "RUN" else a for a in args]
+                medians.append(_process_time(run_args, work))
+            times.append(StartupTime(name, statistics.median(medians), limit, runs))
+    return tuple(times)
+
+
+def bytecode_note() -> str | None:
+    """Why start-up here is slower than after an install, when it is: Python writes no
+    bytecode cache (PYTHONDONTWRITEBYTECODE) and fcctl has none, so every process compiles
+    fcctl's modules from source again (~0.02 s of `fcctl validate`, ~0.05 s of `fcctl
+    simulate`)."""
+    cached = Path(importlib.util.cache_from_source(__file__)).is_file()  # this module's
+    if cached or not sys.dont_write_bytecode:
+        return None
+    return "no bytecode cache here: PYTHONDONTWRITEBYTECODE, each process compiles fcctl anew"
+
+
+def run_benchmarks(runs: int = 5, startup_runs: int = STARTUP_RUNS) -> BenchResult:
+    """Run the paper's point-surface experiment `runs` times and measure each part, then the
+    start-up of whole processes, `startup_runs` of each command."""
     from fcctl.config import load_experiment
     from fcctl.experiment.runner import run_stage
     from fcctl.logs import write_stage
@@ -106,15 +201,16 @@ def run_benchmarks(runs: int = 5) -> BenchResult:
         python_engine.append(time.perf_counter() - start)
     steps = round(config.task.duration / config.plant.step)
     baseline = statistics.median(_baseline_loop(steps) for _ in range(runs))
-    help_s = statistics.median(_help_time() for _ in range(runs))
+    total = statistics.median(s + w for s, w in zip(simulation, logs, strict=True))
     return BenchResult(
         runs=runs,
         simulation_s=statistics.median(simulation),
         logs_s=statistics.median(logs),
-        total_s=statistics.median(s + w for s, w in zip(simulation, logs, strict=True)),
+        total_s=total,
         controller_cycle_us=1e6 * float(np.median(np.concatenate(cycles))),
         messages=messages,
         baseline_loop_s=baseline,
         python_engine_s=statistics.median(python_engine),
-        help_s=help_s,
+        startup=startup_times(total, startup_runs),
+        startup_note=bytecode_note(),
     )
