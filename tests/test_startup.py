@@ -15,7 +15,15 @@ from pathlib import Path
 import pytest
 
 #: Never needed to show help, validate a config or simulate and log a run.
-PLOTS_AND_STUDIES = ("matplotlib", "dask", "pyarrow", "pandas", "fcctl.plots", "fcctl.sweep")
+PLOTS_AND_STUDIES = (
+    "matplotlib",
+    "dask",
+    "pyarrow",
+    "pandas",
+    "fcctl.plots",
+    "fcctl.sweeps",
+    "fcctl.comparisons",
+)
 
 
 def loaded_by(args: list[str], cwd: Path) -> set[str]:
