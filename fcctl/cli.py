@@ -698,8 +698,19 @@ def init_command(
     output.say(f"wrote {written}")
 
 
+#: Allocations between two young-generation collections in a command's process (Python's
+#: default is 700). Building the config models and the ROS message types allocates some 10⁵
+#: long-lived objects; with the default the collector runs over the growing heap 103 times in
+#: `fcctl validate` (26 ms) and 151 times in `fcctl simulate` (38 ms), with this once or twice
+#: (11 and 22 ms; measured with gc.callbacks). mypy raises it the same way for its start-up.
+GC_THRESHOLD = (50_000, 20, 20)
+
+
 def main() -> None:
     """Console-script entry point."""
+    import gc
+
+    gc.set_threshold(*GC_THRESHOLD)
     try:
         app()
     except KeyboardInterrupt:  # Ctrl-C outside a run (a run handles its own signals)
