@@ -119,3 +119,47 @@ def test_without_a_compiler_fcctl_installs_and_runs_the_python_plant(tmp_path: P
     document = json.loads(valid.stdout)
     assert document["config"]["name"] == "form_fit"
     assert Path(document["source"]).is_relative_to(source)
+
+
+def test_a_plain_install_finds_the_shipped_configs_from_any_directory(tmp_path: Path) -> None:
+    """A wheel (not an editable install) carries the configs as package data: the paths the
+    docs give work from a directory that is not the repository."""
+    source = tmp_path / "repository"
+    shutil.copytree(REPO, source, ignore=NOT_COPIED)
+    prefix, env = _environment(tmp_path)
+    python = str(prefix / "bin" / "python")
+    wheels = tmp_path / "wheels"
+    build = subprocess.run(
+        [python, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-w", wheels, source],
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    assert build.returncode == 0, build.stdout[-3000:] + build.stderr[-3000:]
+    (wheel,) = wheels.glob("fcctl-*.whl")
+    install = subprocess.run(
+        [python, "-m", "pip", "install", "--no-deps", wheel],
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    assert install.returncode == 0, install.stdout[-3000:] + install.stderr[-3000:]
+    work = tmp_path / "work"
+    work.mkdir()
+    fcctl = str(prefix / "bin" / "fcctl")
+    listed = subprocess.run(
+        [fcctl, "configs", "--json"], env=env, cwd=work, capture_output=True, text=True
+    )
+    assert listed.returncode == 0, listed.stderr
+    shipped = {c["name"]: Path(c["path"]) for c in json.loads(listed.stdout)["configs"]}
+    ours = {p.relative_to(REPO / "configs").as_posix() for p in (REPO / "configs").rglob("*.*")}
+    assert set(shipped) == ours
+    assert all(path.is_relative_to(prefix) and path.is_file() for path in shipped.values())
+    for name in ("configs/paper/form_fit.yaml", "examples/full_contact", "point_surface"):
+        valid = subprocess.run(
+            [fcctl, "validate", name, "--json"], env=env, cwd=work, capture_output=True, text=True
+        )
+        assert valid.returncode == 0, valid.stderr
+        document = json.loads(valid.stdout)
+        assert Path(document["source"]).is_relative_to(prefix), document["source"]
+        assert Path(document["config"]["robot"]["urdf"]).is_relative_to(prefix)
