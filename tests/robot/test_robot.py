@@ -123,9 +123,28 @@ def test_ideal_mode_keeps_the_arm_on_the_command_and_the_tool_dynamic() -> None:
     plant = setup.plant
     hold = np.stack((setup.q0, np.zeros(6), np.zeros(6)))
     n = plant.ids.n_arm
-    plant.q[n] += 1e-4  # displace the tool on its springs
+    # At rest the tool hangs on the sensor's x spring (sensor x points down at the start
+    # pose): x_rest = m g / k_x = 60 kg · 9.81 m/s² / 1.95e6 N/m = 3.0185e-4 m (tool.mass,
+    # plant.gravity, sensor.stiffness_matrix[0][0] of the default config).
+    x_rest = 60.0 * 9.81 / 1.95e6
+    assert pin.XYZQUATToSE3(plant.q[n:]).translation[0] == pytest.approx(x_rest, abs=1e-9)
+    amplitude = 1e-4
+    plant.q[n] += amplitude  # displace the tool on its springs, then let it go
+    offset = []
     for _ in range(50):
         plant.step(np.zeros(6), hold)
+        offset.append(pin.XYZQUATToSE3(plant.q[n:]).translation[0] - x_rest)
     np.testing.assert_array_equal(plant.q[:n], setup.q0)
     assert np.abs(plant.v[n:]).max() > 1e-4  # the tool rings
-    assert pin.XYZQUATToSE3(plant.q[n:]).translation[0] != pytest.approx(3.02e-4, abs=1e-7)
+    # A released mass-spring: ω = √(k_x/m) = √(1.95e6/60) = 180 rad/s, period T = 35 ms
+    # (the coupling to the tilt through the centre of mass makes it ≈ 37 ms); the damping
+    # 1000 N s/m gives ζ = c / (2√(k m)) = 0.046, the coupled tilt damping takes more.
+    # Passive springs and dampers: the tool never gets farther from rest than released.
+    assert np.abs(offset).max() < amplitude
+    # It goes back through the rest within a quarter period (T/4 ≈ 9 ms) ...
+    assert offset[0] < amplitude and offset[12] < 0.0
+    # ... and swings past it at half a period (≈ 17 ms) by most of the amplitude: the
+    # sensor damping alone leaves e^(-πζ) = 0.86 of it; at least half is left.
+    assert min(offset[:25]) < -0.5 * amplitude
+    # After 50 ms ≈ 1.4 periods it is on the far side of the rest again, still ringing.
+    assert -amplitude < offset[-1] < -0.2 * amplitude
