@@ -143,5 +143,12 @@ def test_impedance_trades_force_error_for_path_deviation() -> None:
     assert damped["path_deviation_rms_mm"] == pytest.approx(
         explicit["path_deviation_rms_mm"], rel=0.05
     )
-    assert damped["force_error_max_N"] != pytest.approx(explicit["force_error_max_N"], rel=0.05)
+    # D: eq. (2) weights the rate of the modification over the horizon of explicit control's
+    # own prediction; over an infinite horizon min ∫ (K u − x_e)² + (D u̇)² is the two-sided
+    # exponential smoother of x_e/K, time constant τ = D/K = 0.2 s. The modification starts
+    # rising ahead of the edge (5 mm at 20 mm/s: 0.25 s), so the peak force error comes down,
+    # by well over the 5 % band. It cannot come down to nothing: even smoothing the true
+    # surface (0.5 mm cubic over 0.25 s) with τ = 0.2 s leaves 0.14 mm at the edge's ends,
+    # 33 N at 230 N/mm.
+    assert 30.0 < damped["force_error_max_N"] < 0.85 * explicit["force_error_max_N"]
     assert explicit["force_error_max_N"] > 30.0  # the step is felt: 0.5 mm at 230 N/mm, lagged
