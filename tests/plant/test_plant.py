@@ -66,18 +66,56 @@ def test_static_deflection_is_compliance_times_wrench(gravity, stiffer, engine) 
     assert error <= rotation  # exact when the tilt is about one axis (an eigenvector of Jlog₃)
 
 
-def _steady_contact_force(substeps: int, engine: str) -> float:
+def _contact_run(substeps: int, engine: str) -> dict[str, float]:
+    """The default approach and press (10 mm/s onto the surface, 100 N) for 3 s: the tip's
+    first contact [s], the peak contact force (the impact, the tool bounces once) [N], how
+    long the first touch lasts [s] and the steady force of the last second [N]."""
     loaded = load_experiment(
         None, ["task.duration=3.0", f"plant.substeps={substeps}", f"plant.engine={engine}"]
     )
     record = run_stage(loaded.config).record
-    last = record.plant_time >= 2.0
-    return float(-record.contact_wrench_tcp[last, 2].mean())
+    force = -record.contact_wrench_tcp[:, 2]
+    touching = force > 0.0
+    first = int(np.flatnonzero(touching)[0])
+    released = first + int(np.flatnonzero(~touching[first:])[0])
+    return {
+        "first_contact": float(record.plant_time[first]),
+        "peak": float(force.max()),
+        "touch": float(record.plant_time[released] - record.plant_time[first]),
+        "steady": float(force[record.plant_time >= 2.0].mean()),
+    }
 
 
 @ENGINES
-def test_halving_the_step_changes_the_steady_contact_force_by_under_one_percent(engine) -> None:
-    f_1ms, f_half = _steady_contact_force(1, engine), _steady_contact_force(2, engine)
+def test_the_contact_transient_and_the_steady_force_converge_with_the_step(engine) -> None:
+    """Substeps 1, 2, 4 (h = 1, 0.5, 0.25 ms) of the same run, with tolerances from the
+    integration step (the record is per plant step, 1 ms, whatever the substeps).
+
+    First contact: the tip comes at 10 mm/s; the trajectories differ by O(h) in position,
+    far below the 10 µm it travels in a plant step, so the first contact is in the same
+    plant step or the next: within one step. The same for the length of the first touch.
+
+    Peak (the impact): the tip's contact spring (1e7 N/m) against the tool's effective mass
+    there (≈ 25 kg: 60 kg, less with the rotation about the sensor) is an oscillation of
+    ω ≈ 630 rad/s; the touch lasts half a period, π/ω ≈ 5 ms. Semi-implicit Euler conserves
+    a modified energy ½v² + ½ω²x² − ½hω²xv, whose extreme x lies above the exact one by at
+    most a factor 1/√(1 − (ωh)²/4) − 1 ≈ (ωh)²/8 (depending on where in a step the touch
+    begins): 5.0 % at h = 1 ms, 1.2 % at 0.5 ms, 0.3 % at 0.25 ms. So the peaks differ from
+    that of substeps 4 by at most 5.0 + 0.3 and 1.2 + 0.3 %; the peak sample falls at the
+    same instant of the 1 ms record in every run, so the sampling does not add to it.
+
+    Steady force: halving the step changes it by under one percent.
+    """
+    runs = {n: _contact_run(n, engine) for n in (1, 2, 4)}
+    step = 1e-3
+    for n in (1, 2):
+        assert abs(runs[n]["first_contact"] - runs[4]["first_contact"]) <= step * (1 + 1e-9)
+        assert abs(runs[n]["touch"] - runs[4]["touch"]) <= step * (1 + 1e-9)
+    assert 3e-3 <= runs[4]["touch"] <= 8e-3  # π/ω ≈ 5 ms: the impact the tolerances are for
+    assert abs(runs[1]["peak"] - runs[4]["peak"]) <= 0.053 * runs[4]["peak"]
+    assert abs(runs[2]["peak"] - runs[4]["peak"]) <= 0.015 * runs[4]["peak"]
+    assert runs[4]["peak"] > 1.2 * runs[4]["steady"]  # an impact above the pressing force
+    f_1ms, f_half = runs[1]["steady"], runs[2]["steady"]
     assert f_1ms > 50.0  # in contact, pressing
     assert abs(f_half - f_1ms) / f_1ms < 0.01
 
