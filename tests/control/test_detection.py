@@ -112,23 +112,37 @@ def test_phi0_against_the_exact_transforms_for_a_general_set_up(seed: int) -> No
     assert errors[1] < errors[0] / 5 and errors[2] < errors[1] / 5
 
 
+#: The default set-up: the sensor's stiffness at its centre (sensor frame, SI: N/m, N m/rad)
+#: and the tcp's lever from that centre, d = ˢp_a [m] (ˢR_a = I), tool.tcp_offset.
+K_SENSOR = np.diag([1.95e6, 1.05e6, 1.05e6, 3.643e4, 3.629e4, 3.629e4])
+LEVER = np.array([0.35, 0.0, 0.2])
+
+
 def _detector(**changes: object) -> PointSurfaceDetector:
-    K = np.diag([1.95e6, 1.05e6, 1.05e6, 3.643e4, 3.629e4, 3.629e4])
-    C_a = tcp_compliance(np.linalg.inv(K), pin.SE3(np.eye(3), np.array([0.35, 0.0, 0.2])))
+    C_a = tcp_compliance(np.linalg.inv(K_SENSOR), pin.SE3(np.eye(3), LEVER))
     config = DetectionConfig(**changes)  # type: ignore[arg-type]
     return PointSurfaceDetector(config, C_a, np.full(3, 0.8), 0.01)
 
 
-def _point_contact_reading(detector: PointSurfaceDetector) -> tuple[np.ndarray, ...]:
-    p = detector.C[:3, :3] @ np.array([0.0, 0.0, -100.0])  # pushed back by 100 N
-    phi = detector.C[3:, :3] @ np.array([0.0, 0.0, -100.0])
+def _point_contact_reading() -> tuple[np.ndarray, ...]:
+    """The reading when a surface pushes the tip back with 100 N along tcp z, from the statics
+    of the contact, not from the detector's compliance: the force f at the tcp puts f and the
+    moment d × f on the sensor centre, which deflects by δ = K⁻¹ (f, d × f); the tcp, rigidly
+    d from the centre, moves by p = δ_p + δ_φ × d and turns by δ_φ (small deflections)."""
+    f = np.array([0.0, 0.0, -100.0])  # on the tool [N], tcp frame = sensor frame axes
+    delta = np.linalg.solve(K_SENSOR, np.concatenate((f, np.cross(LEVER, f))))
+    p = delta[:3] + np.cross(delta[3:], LEVER)
+    phi = delta[3:]
+    # 35 N m about y: the tool tilts by 35 / 3.629e4 = 0.96 mrad and the tip moves 0.19 mm
+    # along x with it (0.96e-3 · 0.2 m).
+    assert phi[1] == pytest.approx(35.0 / 3.629e4) and p[0] == pytest.approx(0.2 * phi[1])
     return np.array([0.0, 0.0, 100.0, 0.0, 0.0, 0.0]), p, phi
 
 
 def test_point_surface_contact_is_detected() -> None:
     """No torque and ᵃφ_a' = φ0, with the surface orientation never read: δ = 1."""
     detector = _detector()
-    wrench, p, phi = _point_contact_reading(detector)
+    wrench, p, phi = _point_contact_reading()
     for _ in range(200):
         result = detector.update(wrench, p, phi, np.zeros(3))
     assert result.delta == 1.0 and result.condition_orientation == 1.0
@@ -143,7 +157,7 @@ def test_full_contact_with_a_small_torque_is_not_taken_for_point_contact() -> No
     surface = np.array([0.0, 0.002, 0.0])
     for check, expected in ((True, 0.0), (False, 1.0)):
         detector = _detector(orientation_check=check)
-        wrench, p, phi = _point_contact_reading(detector)
+        wrench, p, phi = _point_contact_reading()
         torque = np.array([0.0, 0.0, 100.0, 0.0, 12.0, 0.0])
         for _ in range(100):
             result = detector.update(torque, p, phi, surface)
@@ -158,7 +172,7 @@ def test_the_ringing_after_an_impact_is_no_reading_of_the_surface() -> None:
     """A torque that swings from cycle to cycle (the tool ringing) leaves the estimate
     uncertain, so point contact is still assumed afterwards."""
     detector = _detector()
-    wrench, p, phi = _point_contact_reading(detector)
+    wrench, p, phi = _point_contact_reading()
     for k in range(30):
         ringing = wrench.copy()
         ringing[4] = 40.0 * (-1) ** k * np.exp(-k / 10)
