@@ -97,7 +97,10 @@ def test_without_extrapolation_the_estimate_lags_by_speed_times_age(conveyor) ->
     tracker follows a constant velocity without lag (its error is the speed-up)."""
     assert conveyor["held"]["tracking_error_rms_mm"] > 4.0
     assert conveyor["extrapolated"]["tracking_error_rms_mm"] < 1.0
-    assert conveyor["held"]["measurement_age_max_s"] == pytest.approx(0.07)
+    # The oldest a held measurement gets: it arrives tracking.delay = 60 ms after it is taken
+    # and is replaced by the next one tracking.period = 20 ms later; the controller reads it
+    # every interface.period = 10 ms, the last time one cycle before the next arrives.
+    assert conveyor["held"]["measurement_age_max_s"] == pytest.approx(0.06 + 0.02 - 0.01)
 
 
 @pytest.mark.parametrize(("feedforward", "servo"), [(True, "pd"), (False, "pd"), (False, "pid")])

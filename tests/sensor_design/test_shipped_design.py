@@ -99,4 +99,4 @@ def test_task_check_names_the_axis_closest_to_its_limit(design: SensorDesign) ->
     k_beta = design.stiffness_matrix[4, 4]
     assert loaded.utilisation[4] == pytest.approx((47.088 + 35.0) / k_beta / (2 * DEG), rel=1e-9)
     assert (design.critical_case, design.critical_axis) == (0, 0)
-    assert design.critical_utilisation == pytest.approx(0.1509, abs=1e-4)
+    assert design.critical_utilisation == pytest.approx(588.6 / 1.95e6 / 2e-3, rel=1e-9)
