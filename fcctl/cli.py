@@ -246,20 +246,13 @@ def _load_stage(
     """The experiment with `controller.stage = stage`; problems of the stage are located at
     the command-line option that set it (`label`), not at an internal override."""
     from fcctl.config import load_experiment
-    from fcctl.errors import Location, Problem
+    from fcctl.errors import Location
 
     override = f"controller.stage={stage}"
     try:
         return load_experiment(config, [*overrides, override])
     except ConfigError as exc:
-        raise ConfigError(
-            [
-                Problem(Location(label), p.path, p.message)
-                if p.location.source == f"--set {override}"
-                else p
-                for p in exc.problems
-            ]
-        ) from None
+        raise exc.moved({f"--set {override}": Location(label)}) from None
 
 
 def _default_out(name: str) -> Path:

@@ -6,6 +6,7 @@ The library never prints and never exits; `fcctl.cli` maps these to messages and
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -61,6 +62,17 @@ class ConfigError(FcctlError):
         column: int | None = None,
     ) -> ConfigError:
         return cls([Problem(Location(source, line, column), path, message)])
+
+    def moved(self, to: Mapping[str, Location]) -> ConfigError:
+        """The same problems, those located at a source in `to` moved to its location there:
+        a problem of an internal override (`--set controller.stage=4.2`) shown where the user
+        gave the value (`--stage 4.2`, `stage='4.2'`, `overrides['tool.mass']`)."""
+        return ConfigError(
+            [
+                Problem(to[p.location.source], p.path, p.message) if p.location.source in to else p
+                for p in self.problems
+            ]
+        )
 
 
 class SimulationError(FcctlError):

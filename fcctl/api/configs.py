@@ -120,19 +120,11 @@ def load_stages(
         try:
             _load(loaded.config, {key: name})
         except ConfigError as exc:
-            where = Location(f"stage={name!r}")
-            raise ConfigError(
-                [
-                    Problem(where, p.path, p.message)
-                    if p.location.source == f"overrides[{key!r}]"
-                    else p
-                    for p in exc.problems
-                ]
-            ) from None
+            raise exc.moved({f"overrides[{key!r}]": Location(f"stage={name!r}")}) from None
     return loaded, stages
 
 
-def override_texts(overrides: Overrides) -> tuple[list[str], dict[str, str]]:
+def override_texts(overrides: Overrides) -> tuple[list[str], dict[str, Location]]:
     """Overrides as the `path=value` texts of the studies' loaders (YAML flow values), and
     per text the location the API names it by (`overrides['tool.mass']`)."""
     import json
@@ -140,21 +132,9 @@ def override_texts(overrides: Overrides) -> tuple[list[str], dict[str, str]]:
     from fcctl.schema import yaml_data
 
     texts: list[str] = []
-    names: dict[str, str] = {}
+    names: dict[str, Location] = {}
     for key, value in (overrides or {}).items():
         text = f"{key}={json.dumps(yaml_data(value), allow_nan=False)}"
         texts.append(text)
-        names[f"--set {text}"] = f"overrides[{key!r}]"
+        names[f"--set {text}"] = Location(f"overrides[{key!r}]")
     return texts, names
-
-
-def relocated(exc: ConfigError, names: Mapping[str, str]) -> ConfigError:
-    """`exc` with its problems at a `--set` text moved to the API's name for it."""
-    return ConfigError(
-        [
-            Problem(Location(names[p.location.source]), p.path, p.message)
-            if p.location.source in names
-            else p
-            for p in exc.problems
-        ]
-    )

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from fcctl.api.configs import Overrides, override_texts, relocated
+from fcctl.api.configs import Overrides, override_texts
 from fcctl.api.tables import require_pandas
 from fcctl.errors import ConfigError, RunInterrupted
 
@@ -214,7 +214,7 @@ def sweep(
     try:
         loaded = load_sweep(_document(spec, (SweepSpec,), "sweep"), texts)
     except ConfigError as exc:
-        raise relocated(exc, names) from None
+        raise exc.moved(names) from None
     executor: Executor = (
         DaskExecutor(scheduler)
         if scheduler is not None
@@ -370,7 +370,7 @@ def compare(
     try:
         loaded = load_comparison(_document(spec, (CompareSpec,), "comparison"), tuple(texts))
     except ConfigError as exc:
-        raise relocated(exc, names) from None
+        raise exc.moved(names) from None
     with stop_on_signals() as flag:
         result = run(loaded, Path(out), workers=workers, should_stop=flag, overwrite=overwrite)
     results = load_comparison_results(out)
