@@ -24,7 +24,7 @@ from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.error import MarkedYAMLError, YAMLError
 
 from fcctl.errors import ConfigError, Location, Problem
-from fcctl.schema.shipped import find_shipped, shipped_configs, similar_names
+from fcctl.schema.shipped import find_file, find_shipped, shipped_configs, similar_names
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
 T = TypeVar("T")
@@ -199,9 +199,9 @@ def read_yaml(path: str | Path, *, chain: tuple[Path, ...] = ()) -> YamlDocument
         raise ConfigError.single(
             source, "extends: expected a file name", "extends", line + 1, col + 1
         )
-    base_path = (Path(path).resolve().parent / base_name).resolve()
-    if not base_path.is_file() and (shipped := find_shipped(base_name)) is not None:
-        base_path = shipped.resolve()  # `extends: paper/point_surface.yaml` from anywhere
+    # Relative to this file, or a shipped name: `extends: paper/point_surface.yaml` anywhere.
+    found = find_file(base_name, Path(path).resolve().parent)
+    base_path = (found or Path(path).resolve().parent / base_name).resolve()
     if base_path in chain or base_path == Path(path).resolve():
         raise ConfigError.single(
             source, f"extends: circular chain through {base_name}", "extends", line + 1, col + 1
@@ -387,19 +387,17 @@ def _plain(node: Any) -> Any:
 def resolve_file(doc: YamlDocument, value: str, path: PathKey) -> Path:
     """A file named in a config: absolute, relative to the YAML file it is written in, or
     relative to the shipped configs."""
-    candidate = Path(value).expanduser()
     written_in, _ = doc.locate(path)  # relative to the file the value was written in
     here = Path(written_in.source).resolve().parent if written_in.line else doc.directory
+    found = find_file(value, here)
+    if found is not None:
+        return found.resolve()
+    candidate = Path(value).expanduser()
     options = (
         [candidate]
         if candidate.is_absolute()
         else [here / candidate, shipped_configs() / candidate]
     )
-    if not candidate.is_absolute() and (shipped := find_shipped(candidate)) is not None:
-        options.append(shipped)
-    for option in options:
-        if option.is_file():
-            return option.resolve()
     location, dotted = doc.locate(path)
     tried = ", ".join(str(o) for o in options)
     raise ConfigError([Problem(location, dotted, f"file not found: {value} (tried {tried})")])

@@ -49,13 +49,16 @@ class ShippedConfig:
     path: Path
 
 
+def shipped_files() -> list[Path]:
+    """Every shipped config file, by folder and name."""
+    return sorted(p for p in shipped_configs().rglob("*") if p.suffix in SUFFIXES and p.is_file())
+
+
 def catalogue() -> list[ShippedConfig]:
-    """Every shipped config, by folder and name."""
+    """Every shipped config with its kind and description (this reads each file)."""
     root = shipped_configs()
     found = []
-    for path in sorted(root.rglob("*")):
-        if path.suffix not in SUFFIXES or not path.is_file():
-            continue
+    for path in shipped_files():
         name = path.relative_to(root).as_posix()
         kind = KINDS.get(name.split("/")[0], "file")
         found.append(ShippedConfig(name, kind, description(path), path))
@@ -118,17 +121,29 @@ def find_shipped(name: str | Path) -> Path | None:
         if candidate.suffix in SUFFIXES and (root / candidate).is_file():
             return root / candidate
     if len(parts) == 1:
-        matches = [c.path for c in catalogue() if parts[0] in {c.path.name, c.path.stem}]
+        matches = [path for path in shipped_files() if parts[0] in {path.name, path.stem}]
         if len(matches) == 1:
             return matches[0]
     return None
+
+
+def find_file(value: str | Path, here: Path) -> Path | None:
+    """The file a config names: `value` itself when absolute, else relative to `here` (the
+    directory of the file it is written in), else the shipped config of that name."""
+    candidate = Path(value).expanduser()
+    if candidate.is_absolute():
+        return candidate if candidate.is_file() else None
+    if (here / candidate).is_file():
+        return here / candidate
+    return find_shipped(candidate)
 
 
 def similar_names(name: str | Path, count: int = 3) -> list[str]:
     """Shipped names close to `name` (as a path, or by file name), for a 'did you mean' hint."""
     import difflib
 
-    names = [c.name for c in catalogue()]
+    root = shipped_configs()
+    names = [path.relative_to(root).as_posix() for path in shipped_files()]
     given = Path(name).as_posix().removeprefix("configs/")
     close = difflib.get_close_matches(given, names, n=count, cutoff=0.8)
     stems = {Path(n).stem: n for n in names}

@@ -34,7 +34,7 @@ from fcctl.schema.loader import (
     shipped_configs,
     validate,
 )
-from fcctl.schema.shipped import find_shipped
+from fcctl.schema.shipped import find_file
 from fcctl.sweeps.spec import SweepSpec
 
 #: At most this many distinct problems are reported from the runs' validation.
@@ -240,16 +240,13 @@ def config_file(doc: YamlDocument, value: str | None, key: tuple[str | int, ...]
     """
     if value is None:
         return shipped_configs() / DEFAULT_EXPERIMENT
-    candidate = Path(value).expanduser()
-    if not candidate.is_absolute():
-        named = candidate
-        candidate = doc.directory / candidate
-        if not candidate.is_file() and (shipped := find_shipped(named)) is not None:
-            candidate = shipped  # a shipped config by name, e.g. `base: paper/point_surface`
-    if not candidate.is_file():
+    found = find_file(value, doc.directory)  # or a shipped name: `base: paper/point_surface`
+    if found is None:
         location, dotted = doc.locate(key)
-        raise ConfigError([Problem(location, dotted, f"file not found: {candidate}")])
-    return candidate.resolve()
+        candidate = Path(value).expanduser()
+        missing = candidate if candidate.is_absolute() else doc.directory / candidate
+        raise ConfigError([Problem(location, dotted, f"file not found: {missing}")])
+    return found.resolve()
 
 
 def located_overrides(
