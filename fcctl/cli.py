@@ -189,10 +189,17 @@ OverwriteOption = Annotated[
 ]
 
 
-def _fail(code: int, message: str, problems: list[str] | None = None) -> NoReturn:
+def _exit(code: int, message: str) -> NoReturn:
+    """End the command with `message` on stderr; with --json the result document, if any,
+    has been printed already."""
     typer.echo(message, err=True)
-    _out.document({"status": "error", "exit_code": code, "errors": problems or [message]})
     raise typer.Exit(code)
+
+
+def _fail(code: int, message: str, problems: list[str] | None = None) -> NoReturn:
+    """End the command with an error: the message, and with --json the error document."""
+    _out.document({"status": "error", "exit_code": code, "errors": problems or [message]})
+    _exit(code, message)
 
 
 def guarded(action: Callable[[], T]) -> T:
@@ -344,12 +351,14 @@ def simulate(
         else:  # plot what was logged; the failed run decides the exit code
             with contextlib.suppress(typer.Exit):
                 figures = _plot(result.directory, out_)
-    out_.document(
-        {**result.summary, "directory": str(result.directory), "figures": [str(f) for f in figures]}
-    )
+    out_.document(_directory_document(result.summary, result.directory, figures))
     if result.error is not None:
-        typer.echo(f"run failed: {result.error}", err=True)
-        raise typer.Exit(1)
+        _exit(1, f"run failed: {result.error}")
+
+
+def _directory_document(summary: dict[str, Any], directory: Path, figures: list[Path]) -> dict:
+    """--json of a command that wrote a directory: its summary.json, where, and the figures."""
+    return {**summary, "directory": str(directory), "figures": [str(f) for f in figures]}
 
 
 def _plot(directory: Path, out: Output) -> list[Path]:
@@ -535,11 +544,7 @@ def sweep(
     )
     if result.pending:
         reason = f"interrupted by {result.stopped_by}" if result.stopped_by else "incomplete"
-        typer.echo(
-            f"sweep {reason}: run the same command again to do the {result.pending} left",
-            err=True,
-        )
-        raise typer.Exit(1)
+        _exit(1, f"sweep {reason}: run the same command again to do the {result.pending} left")
 
 
 @app.command()
@@ -608,15 +613,11 @@ def compare(
     if plot:
         with contextlib.suppress(typer.Exit):
             figures = _plot(result.directory, output)
-    output.document(
-        {**result.summary, "directory": str(result.directory), "figures": [str(f) for f in figures]}
-    )
+    output.document(_directory_document(result.summary, result.directory, figures))
     if result.stopped_by is not None:
-        typer.echo(f"comparison interrupted by {result.stopped_by}", err=True)
-        raise typer.Exit(1)
+        _exit(1, f"comparison interrupted by {result.stopped_by}")
     if result.failed:
-        typer.echo(f"{result.failed} run(s) failed (see the status column)", err=True)
-        raise typer.Exit(1)
+        _exit(1, f"{result.failed} run(s) failed (see the status column)")
 
 
 @app.command("configs")
