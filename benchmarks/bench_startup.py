@@ -17,15 +17,16 @@ Run: ``python benchmarks/bench_startup.py [--runs 7]``.
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))  # this checkout's fcctl, which its processes run too
+
+from fcctl.bench import checkout_environment, python_process_time  # noqa: E402
 
 #: The third-party imports each command needs, as a `python -c` program.
 HELP_FLOOR = "import typer, typer.rich_utils"
@@ -50,19 +51,14 @@ def process_times(runs: int) -> dict[str, list[float]]:
     programs = [("python -c pass", ["-c", "pass"])]
     for name, args, floor in COMMANDS:
         programs += [(name, ["-m", "fcctl", *args]), (f"{name} imports", ["-c", floor])]
-    path = os.environ.get("PYTHONPATH")
-    env = {**os.environ, "PYTHONPATH": str(ROOT) if not path else f"{ROOT}{os.pathsep}{path}"}
+    env = checkout_environment()
     times: dict[str, list[float]] = {name: [] for name, _ in programs}
     times["in-process run"] = []
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(runs):
             for name, args in programs:
                 argv = [f"run{k}" if a == "RUN" else a for a in args]
-                start = time.perf_counter()
-                subprocess.run(
-                    [sys.executable, *argv], check=True, capture_output=True, cwd=tmp, env=env
-                )
-                times[name].append(time.perf_counter() - start)
+                times[name].append(python_process_time(argv, Path(tmp)))
             done = subprocess.run(
                 [sys.executable, "-c", IN_PROCESS],
                 check=True,

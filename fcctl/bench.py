@@ -126,15 +126,24 @@ def _baseline_loop(steps: int) -> float:
     return time.perf_counter() - start
 
 
-def _process_time(args: Sequence[str], cwd: Path) -> float:
-    """Wall time [s] of one whole `python -m fcctl ARGS` process, output captured; it runs
-    the fcctl this process runs (its checkout first on the path), from the directory `cwd`."""
+def checkout_environment() -> dict[str, str]:
+    """This process's environment with the checkout of the fcctl it runs first on the path,
+    so that a child process runs the same fcctl."""
     root = str(Path(__file__).resolve().parent.parent)
     path = os.environ.get("PYTHONPATH")
-    env = {**os.environ, "PYTHONPATH": root if not path else f"{root}{os.pathsep}{path}"}
+    return {**os.environ, "PYTHONPATH": root if not path else f"{root}{os.pathsep}{path}"}
+
+
+def python_process_time(args: Sequence[str], cwd: Path) -> float:
+    """Wall time [s] of one whole `python ARGS` process (`checkout_environment`), output
+    captured, from the directory `cwd`."""
     start = time.perf_counter()
     subprocess.run(
-        [sys.executable, "-m", "fcctl", *args], check=True, capture_output=True, cwd=cwd, env=env
+        [sys.executable, *args],
+        check=True,
+        capture_output=True,
+        cwd=cwd,
+        env=checkout_environment(),
     )
     return time.perf_counter() - start
 
@@ -156,7 +165,7 @@ def startup_times(in_process_s: float, runs: int = STARTUP_RUNS) -> tuple[Startu
             medians = []
             for k in range(runs):
                 run_args = [f"run{k}" if a == "RUN" else a for a in args]
-                medians.append(_process_time(run_args, work))
+                medians.append(python_process_time(["-m", "fcctl", *run_args], work))
             times.append(StartupTime(name, statistics.median(medians), limit, runs))
     return tuple(times)
 
