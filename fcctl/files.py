@@ -29,6 +29,32 @@ def replacing(path: Path) -> Iterator[Path]:
         tmp.unlink(missing_ok=True)  # only left over when the block failed
 
 
+def remove_stale_temporaries(directory: Path) -> list[Path]:
+    """Remove the temporary files `replacing` left in `directory` when its process was killed
+    hard (SIGKILL between creating and renaming one); returns those removed.
+
+    Only temporaries of processes that no longer run are removed: one another process is
+    writing right now stays.
+    """
+    removed = []
+    for tmp in Path(directory).glob(".*.tmp"):
+        pid = tmp.name.removesuffix(".tmp").rpartition(".")[2]
+        if pid.isdigit() and not _running(int(pid)):
+            tmp.unlink(missing_ok=True)
+            removed.append(tmp)
+    return removed
+
+
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
 def write_atomic(path: Path, text: str) -> None:
     """Write `text` (UTF-8, as is) to `path` atomically, flushed to disk before the rename."""
     with replacing(path) as tmp, open(tmp, "w", encoding="utf-8", newline="") as stream:

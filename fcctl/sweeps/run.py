@@ -17,7 +17,7 @@ from typing import Any
 
 from fcctl.config import resolved_yaml
 from fcctl.errors import ConfigError
-from fcctl.files import write_atomic
+from fcctl.files import remove_stale_temporaries, write_atomic
 from fcctl.status import COMPLETE, FAILED, INCOMPLETE, INTERRUPTED
 from fcctl.sweeps.executors import Executor, LocalExecutor
 from fcctl.sweeps.points import Run, Sweep, read_resolved
@@ -190,6 +190,7 @@ def _prepare(sweep: Sweep, out: Path, overwrite: bool) -> None:
                 "resume it with the spec it was started with, choose another --out, or pass "
                 "--overwrite to start again",
             )
+        remove_stale_temporaries(out / POINTS_DIR)  # a record half written when it was killed
         return  # resume
     if out.is_dir() and overwrite:
         shutil.rmtree(out)

@@ -62,8 +62,11 @@ def test_a_sweep_killed_hard_redoes_only_the_unfinished_runs(
     # its worker processes notice and exit (none left running on a shared machine)
     _, alive = psutil.wait_procs(workers, timeout=10)
     assert not alive, alive
-    before = {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in (out / "points").iterdir()}
-    assert not any(name.endswith(".tmp") for name in before)  # only whole records
+    # A kill between a record's temporary file and its rename can leave `.NAME.PID.tmp`;
+    # the records themselves are whole, each one.
+    records = sorted((out / "points").glob("*.json"))
+    assert all(json.loads(p.read_text())["run_id"] == p.stem for p in records)
+    before = {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in records}
     assert 3 <= len(before) < 24, len(before)
 
     second = _sweep(str(spec), "--out", str(out), "--workers", "2", cwd=tmp_path)
@@ -72,6 +75,7 @@ def test_a_sweep_killed_hard_redoes_only_the_unfinished_runs(
     assert f"{len(before)} of 24 runs were already recorded" in stdout
     assert f"ran {24 - len(before)}: 24 complete, 0 failed, 0 pending of 24" in stdout
     after = {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in (out / "points").iterdir()}
+    assert not any(name.endswith(".tmp") for name in after)  # the resumed sweep cleaned up
     assert len(after) == 24
     assert all(after[name] == value for name, value in before.items())  # not run again
     with open(out / "results.csv", encoding="utf-8") as stream:
