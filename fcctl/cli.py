@@ -700,13 +700,32 @@ def init_command(
 GC_THRESHOLD = (50_000, 20, 20)
 
 
+class _Stopped(BaseException):
+    """SIGINT or SIGTERM outside a run (a run turns them into its stop flag): ends the
+    command with one line. A BaseException, so that no `except Exception` swallows it, and
+    not a KeyboardInterrupt, which Click would turn into a silent exit 130; SIGTERM's default
+    action would kill the process without a word, mid-write."""
+
+    def __init__(self, signum: int):
+        import signal
+
+        super().__init__(signal.Signals(signum).name)
+
+
+def _stop(signum: int, _frame: object) -> None:
+    raise _Stopped(signum)
+
+
 def main() -> None:
     """Console-script entry point."""
     import gc
+    import signal
 
     gc.set_threshold(*GC_THRESHOLD)
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, _stop)
     try:
         app()
-    except KeyboardInterrupt:  # Ctrl-C outside a run (a run handles its own signals)
-        typer.echo("interrupted", err=True)
+    except _Stopped as exc:
+        typer.echo(f"interrupted by {exc}", err=True)
         sys.exit(1)
