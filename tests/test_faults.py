@@ -125,13 +125,17 @@ def _no_temporaries(out: Path) -> None:
 SIGNALS = ["SIGINT", "SIGTERM"]
 
 
-@pytest.mark.parametrize("signame", SIGNALS)
-def test_while_loading_nothing_is_created(signame: str, tmp_path: Path) -> None:
-    out = tmp_path / "run"
-    done = _run("loading", signame, out)
+def _ends_interrupted(done: subprocess.CompletedProcess[str], signame: str) -> None:
+    """Exit 1, and the last line says which signal ended the command; no traceback."""
     assert done.returncode == 1, done.stderr
     assert done.stderr.strip().splitlines()[-1] == f"interrupted by {signame}"
     assert "Traceback" not in done.stderr
+
+
+@pytest.mark.parametrize("signame", SIGNALS)
+def test_while_loading_nothing_is_created(signame: str, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    _ends_interrupted(_run("loading", signame, out), signame)
     assert not out.exists()
 
 
@@ -173,10 +177,7 @@ def test_during_the_run_the_stopped_stage_is_marked_and_the_finished_kept(
 @pytest.mark.parametrize("signame", SIGNALS)
 def test_while_plotting_the_complete_run_stays_complete(signame: str, tmp_path: Path) -> None:
     out = tmp_path / "run"
-    done = _run("plotting", signame, out)
-    assert done.returncode == 1, done.stderr
-    assert done.stderr.strip().splitlines()[-1] == f"interrupted by {signame}"
-    assert "Traceback" not in done.stderr
+    _ends_interrupted(_run("plotting", signame, out), signame)
     assert _summary(out)["status"] == "complete"
     assert set(STAGES) <= _entries(out)
     assert not list(out.glob("*.png"))  # stopped before the first figure
