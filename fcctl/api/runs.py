@@ -336,13 +336,14 @@ def _into_directory(
         on_progress=on_progress,
     )
     summary = result.summary
+    logs = {name: summary["stages"][name]["log"] for name in result.outcomes}
     done = {
         name: StageRun(
             name,
             outcome.record.status,
             _json(summary["stages"][name]),
             message=outcome.record.message,
-            log=out / summary["stages"][name]["log"],
+            log=None if logs[name] is None else out / logs[name],  # None: it could not be written
             record=outcome.record,
             plant_decimation=loaded.config.logging.plant_decimation,
         )

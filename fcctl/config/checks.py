@@ -295,6 +295,49 @@ def surface_step_needs_point_contact(config: ExperimentConfig) -> list[CrossFiel
     ]
 
 
+def desired_force_pushes(config: ExperimentConfig) -> list[CrossFieldProblem]:
+    """A desired force presses the tool onto the object: its component along the surface
+    normal is positive.
+
+    A contact can only push (point_surface, full) or hold sideways (form_fit's hole wall);
+    none of them pulls the tool back along the normal. A desired force without a positive
+    normal component drives the tool off the surface: the contact is lost, or never held.
+    The normal is the object frame's z (into the object) in the tcp frame at the goal pose,
+    i.e. z turned by `contact.object.offset.rotvec`, in which the desired wrench is given.
+    """
+    force = np.array(config.controller.desired_wrench[:3], dtype=float)
+    if config.contact.type == "none" or not force.any():
+        return []
+    normal = _rotated_z(np.array(config.contact.object.offset.rotvec, dtype=float))
+    along = float(force @ normal)
+    if along > 0.0:
+        return []
+    shown = ", ".join(f"{f:g}" for f in force)
+    return [
+        (
+            "controller.desired_wrench",
+            f"the desired force ({shown}) N "
+            + ("pulls the tool away from" if along < 0.0 else "does not press on")
+            + f" the surface: its component along the surface normal is {along:g} N (the "
+            "normal: the object's z in the tcp frame at the goal pose, +z unless "
+            "contact.object.offset turns it); a contact only pushes: give the force a positive "
+            "component along the normal",
+        )
+    ]
+
+
+def _rotated_z(rotvec: np.ndarray) -> np.ndarray:
+    """R(rotvec) e_z, by Rodrigues' formula (no pinocchio at validation)."""
+    angle = float(np.linalg.norm(rotvec))
+    z = np.array([0.0, 0.0, 1.0])
+    if angle == 0.0:
+        return z
+    k = rotvec / angle
+    return np.asarray(
+        z * math.cos(angle) + np.cross(k, z) * math.sin(angle) + k * k[2] * (1 - math.cos(angle))
+    )
+
+
 #: Every check, in the order of their messages.
 CROSS_FIELD_CHECKS: tuple[Callable[[ExperimentConfig], list[CrossFieldProblem]], ...] = (
     latency_within_segment,
@@ -312,6 +355,7 @@ CROSS_FIELD_CHECKS: tuple[Callable[[ExperimentConfig], list[CrossFieldProblem]],
     impedance_problem_regular,
     tracking_period_on_plant_steps,
     surface_step_needs_point_contact,
+    desired_force_pushes,
 )
 
 

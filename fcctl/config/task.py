@@ -40,3 +40,8 @@ class TaskConfig(Model):
     goal_pose: PoseConfig = Field(description="programmed tcp pose at contact, world frame")
     approach: ApproachConfig = ApproachConfig()
     moves: tuple[MoveConfig, ...] = Field((), description="extra free-space motions")
+    force_tolerance: Positive = Field(
+        0.2,
+        description="a completed stage is flagged (not failed) when its mean normal force over "
+        "the final 2 s is off the desired one by more than this share of |f_d| [-]",
+    )

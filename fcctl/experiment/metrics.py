@@ -3,6 +3,13 @@
 Deviations of the desired and real tcp from the reference are expressed in the reference frame
 (the tcp frame of the programmed pose): "x" is the paper's vertical component of Fig. 9/11,
 "beta" the tilt β about y of Fig. 10/12.
+
+What the summary says happened is what the ground truth says: a contact the controller
+declared on a force that was no contact (the tool ringing at the end of the approach) is no
+contact, and a contact lost during the hold is reported with its time and duration. `flags`
+name the outcomes a user would not want to miss in a completed stage: no contact, contact
+lost, a hold that never began, a force held off the desired one by more than
+`task.force_tolerance`.
 """
 
 from __future__ import annotations
@@ -69,12 +76,19 @@ def stage_metrics(
     t_c = record.controller_time
     t_p = record.plant_time
     in_contact = np.flatnonzero(record.phase == PHASE_CONTACT)
-    contact_time = float(t_c[in_contact[0]]) if len(in_contact) else None
+    declared = float(t_c[in_contact[0]]) if len(in_contact) else None
+    force = normal_force(record, normal_world)
+    touching = force > 0.0  # ground truth: the object pushes back only while touched
+    touches = np.flatnonzero(touching)
+    touch_time = float(t_p[touches[0]]) if len(touches) else None
+    contact_time = declared if touch_time is not None else None
     result: dict[str, Any] = {
         "status": record.status,
         "message": record.message,
         "simulated_time_s": float(t_p[-1] + config.plant.step) if len(t_p) else 0.0,
         "contact_time_s": contact_time,
+        "touch_time_s": touch_time,
+        "contact_declared_s": declared,
         "saturated_readings": int(np.count_nonzero(record.saturated.any(axis=1))),
         "saturated_readings_per_axis": dict(
             zip(
@@ -109,6 +123,9 @@ def stage_metrics(
     if contact_time is None:
         result.update(_path_metrics(record, config, float("inf")))
         return result
+    result.update(
+        _contact_loss(t_p, touching, contact_time + ctrl.force_ramp_time, config.plant.step)
+    )
     hold_start = contact_time + ctrl.force_ramp_time + SETTLE_TIME
     x_drift, x_rate = _drift(t_c, desired_dev[:, 0], hold_start)
     b_drift, b_rate = _drift(t_c, desired_dev[:, 4], hold_start)
@@ -121,7 +138,6 @@ def stage_metrics(
             "desired_beta_drift_rate_mrad_per_s": _finite(1e3 * b_rate),
         }
     )
-    force = normal_force(record, normal_world)
     result["peak_normal_force_N"] = float(force.max()) if len(force) else None
     if desired_normal > 0.0 and len(force):
         result["overshoot"] = float(force.max() / desired_normal - 1.0)
@@ -161,6 +177,27 @@ def stage_metrics(
     result.update(_path_metrics(record, config, hold_start))
     result.update(_feature_metrics(record, config, hold_start))
     return result
+
+
+def _contact_loss(
+    t_p: np.ndarray, touching: np.ndarray, ramp_end: float, step: float
+) -> dict[str, Any]:
+    """Contact lost during the hold, from the ground truth at plant rate.
+
+    A loss is a stretch without contact force after the first touch that lasts into the
+    time after the force ramp (bounces at the impact, over before the ramp ends, are not
+    losses). contact_lost_s: when the first such stretch began; contact_lost_duration_s:
+    how long the tool was off the object in all of them (None and 0 without a loss).
+    """
+    off = ~touching
+    off[: int(np.argmax(touching))] = False  # before the first touch nothing was lost
+    edges = np.diff(off.astype(np.int8), prepend=0, append=0)
+    begins, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    lost = [(b, e) for b, e in zip(begins, ends, strict=True) if t_p[e - 1] >= ramp_end]
+    return {
+        "contact_lost_s": float(t_p[lost[0][0]]) if lost else None,
+        "contact_lost_duration_s": float(sum(e - b for b, e in lost) * step),
+    }
 
 
 def _transient_metrics(
@@ -292,3 +329,81 @@ def _tool_on_object(record: StageRecord) -> np.ndarray:
         R = pin.Quaternion(obj[6], obj[3], obj[4], obj[5]).toRotationMatrix()
         out[k] = (R.T @ (tip[:3] - obj[:3]))[:2]
     return out
+
+
+def stage_flags(metrics: dict[str, Any], config: ExperimentConfig) -> dict[str, str]:
+    """What a completed stage did not achieve, as flag name → sentence (empty: nothing).
+
+    no_contact: a contact model is configured but the tool never touched the object (or
+    the controller never declared the contact it made); early_contact: the controller
+    declared contact more than a period before the tool touched the object; contact_lost: the
+    tool came off the object during the hold; no_hold: the run ended before the hold window
+    began, so the force figures are those of the ramp; force_error: the mean normal force of
+    the final window is off the desired one by more than `task.force_tolerance` (a share of
+    |f_d|). A failed or interrupted stage carries its reason instead.
+    """
+    from fcctl.status import COMPLETE
+
+    if metrics.get("status") != COMPLETE:
+        return {}
+    flags: dict[str, str] = {}
+    declared, touched = metrics.get("contact_declared_s"), metrics.get("touch_time_s")
+    period = config.interface.period
+    if metrics.get("contact_time_s") is None and config.contact.type != "none":
+        if touched is None:
+            flags["no_contact"] = "the tool never touched the object" + (
+                f" (the controller declared contact at {declared:.2f} s on a force that "
+                "was no contact)"
+                if declared is not None
+                else ""
+            )
+        else:
+            flags["no_contact"] = (
+                f"the tool touched the object at {touched:.2f} s, but the controller never "
+                f"declared contact (controller.contact_threshold "
+                f"{config.controller.contact_threshold:g} N)"
+            )
+    elif declared is not None and touched is not None and touched - declared > period:
+        flags["early_contact"] = (
+            f"the controller declared contact at {declared:.2f} s, {touched - declared:.2f} s "
+            f"before the tool touched the object (at {touched:.2f} s), on a force that was no "
+            "contact: the force ramp began in free space"
+        )
+    lost = metrics.get("contact_lost_s")
+    if lost is not None:
+        flags["contact_lost"] = (
+            f"contact lost at {lost:.2f} s, off the object for "
+            f"{metrics['contact_lost_duration_s']:.2f} s during the hold"
+        )
+    hold_start, end = metrics.get("hold_start_s"), metrics["simulated_time_s"]
+    if hold_start is not None and hold_start >= end:
+        flags["no_hold"] = (
+            f"the run ended at {end:.2f} s, before the hold began at {hold_start:.2f} s: "
+            "the force figures are those of the ramp"
+        )
+    error, tolerance = metrics.get("normal_force_final_error"), config.task.force_tolerance
+    if error is not None and abs(error) > tolerance:
+        flags["force_error"] = (
+            f"normal force {metrics['normal_force_final_mean_N']:.1f} N, {100 * error:+.1f} % "
+            f"off the desired {metrics['desired_normal_force_N']:.1f} N over the last "
+            f"{FINAL_WINDOW:g} s (task.force_tolerance {100 * tolerance:g} %)"
+        )
+    return flags
+
+
+def json_ready(value: Any) -> tuple[Any, list[str]]:
+    """`value` with every non-finite float replaced by None (valid JSON), and the dotted
+    keys of those replaced."""
+    found: list[str] = []
+
+    def clean(item: Any, key: str) -> Any:
+        if isinstance(item, dict):
+            return {k: clean(v, f"{key}.{k}" if key else str(k)) for k, v in item.items()}
+        if isinstance(item, list | tuple):
+            return [clean(v, f"{key}[{i}]") for i, v in enumerate(item)]
+        if isinstance(item, float) and not np.isfinite(item):
+            found.append(key)
+            return None
+        return item
+
+    return clean(value, ""), found

@@ -6,7 +6,10 @@
     DIR/<stage>.failed/  or .interrupted/: the log of a stage that did not complete
 
 `summary.json` says "running" until the last stage is done, so a run killed hard never looks
-complete; its `status` is "complete" only when every stage completed.
+complete; its `status` is "complete" only when every stage completed. Every failure inside a
+run ends it as a failed run with its reason, never as a crash: a diverging or non-finite state
+(`run_stage`), a metric that is not finite, running out of memory, a log or summary that
+cannot be written (disk full, permissions lost). Non-finite metrics are written as null.
 """
 
 from __future__ import annotations
@@ -25,12 +28,13 @@ import numpy as np
 from fcctl import __version__
 from fcctl.config import LoadedExperiment, resolved_yaml
 from fcctl.config.models import ExperimentConfig
-from fcctl.errors import ConfigError, RunInterrupted, SimulationError
-from fcctl.experiment.metrics import stage_metrics
+from fcctl.errors import ConfigError, FcctlError, RunInterrupted, SimulationError
+from fcctl.experiment.metrics import json_ready, stage_flags, stage_metrics
 from fcctl.experiment.runner import ProgressCallback, StageOutcome, StopCheck, run_stage
 from fcctl.files import write_atomic
+from fcctl.logs.errors import LogError
 from fcctl.spatial import se3_from_config
-from fcctl.status import COMPLETE, RUNNING
+from fcctl.status import COMPLETE, FAILED, RUNNING
 
 SUMMARY = "summary.json"
 #: `on_progress(stage, simulated_time_s, duration_s)` of `simulate`.
@@ -60,19 +64,66 @@ def measure_stage(
     should_stop: StopCheck | None = None,
     on_progress: ProgressCallback | None = None,
 ) -> tuple[StageOutcome, dict[str, Any]]:
-    """Run one stage (the config's controller.stage) and compute its metrics; no files."""
-    outcome = run_stage(config, should_stop=should_stop, on_progress=on_progress)
-    metrics = stage_metrics(outcome.record, config, object_normal(config))
-    metrics["timing"] = {
-        "wall_s": outcome.wall_seconds,
-        "controller_cycle_median_us": (  # not np.median: it imports numpy.ma (7 ms)
-            1e6 * float(statistics.median(outcome.controller_seconds))
-            if len(outcome.controller_seconds)
-            else None
-        ),
-    }
-    metrics.update(outcome_metrics(outcome, config))
+    """Run one stage (the config's controller.stage) and compute its metrics; no files.
+
+    The metrics are JSON-ready: a value that is not finite is None, and fails a stage that
+    had completed (its state overflowed somewhere the loop's checks do not look), as running
+    out of memory or a fault while computing them does. numpy's floating-point warnings are
+    silenced: what is not finite is found and reported as the stage's failure instead.
+    """
+    with np.errstate(all="ignore"):
+        outcome = run_stage(config, should_stop=should_stop, on_progress=on_progress)
+        record = outcome.record
+        try:
+            metrics = stage_metrics(record, config, object_normal(config))
+            metrics["timing"] = {
+                "wall_s": outcome.wall_seconds,
+                "controller_cycle_median_us": (  # not np.median: it imports numpy.ma (7 ms)
+                    1e6 * float(statistics.median(outcome.controller_seconds))
+                    if len(outcome.controller_seconds)
+                    else None
+                ),
+            }
+            metrics.update(outcome_metrics(outcome, config))
+        except Exception as exc:  # MemoryError included: the record stands, its numbers not
+            metrics = {"status": record.status, "message": record.message}
+            metrics["simulated_time_s"] = end = _end_time(record, config)
+            fail_stage(outcome, metrics, "metrics", _reason(exc), end)
+    metrics, non_finite = json_ready(metrics)
+    if non_finite and outcome.error is None:
+        what = f"not finite: {', '.join(non_finite)}"
+        fail_stage(outcome, metrics, "metrics", what, metrics["simulated_time_s"])
+    metrics["flags"] = stage_flags(metrics, config)
     return outcome, metrics
+
+
+def _end_time(record: Any, config: ExperimentConfig) -> float:
+    t_p = record.plant_time
+    return float(t_p[-1] + config.plant.step) if len(t_p) else 0.0
+
+
+def _reason(exc: BaseException) -> str:
+    if isinstance(exc, MemoryError):
+        return "out of memory"
+    if isinstance(exc, FcctlError):
+        return str(exc)
+    return f"{type(exc).__name__}: {exc}"
+
+
+def fail_stage(
+    outcome: StageOutcome, metrics: dict[str, Any], quantity: str, what: str, time: float
+) -> SimulationError | RunInterrupted:
+    """Mark a stage failed at `time` [s] because of `quantity`: `what` (its record, metrics
+    and outcome), unless it had failed or been interrupted already; returns its error."""
+    if outcome.error is None:
+        error = SimulationError(what, time=time, quantity=quantity)
+        outcome.error = error
+        outcome.record.status = FAILED
+        outcome.record.message = metrics["message"] = str(error)
+        metrics["status"] = FAILED
+        if "flags" in metrics:  # flags are of completed stages; this one has its reason
+            metrics["flags"] = {}
+    return outcome.error
 
 
 def outcome_metrics(outcome: StageOutcome, config: ExperimentConfig) -> dict[str, Any]:
@@ -153,6 +204,23 @@ def write_json(path: Path, data: dict[str, Any]) -> None:
     write_atomic(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
+def save_summary(out: Path, summary: dict[str, Any]) -> OSError | None:
+    """Write `summary.json` atomically; if that fails (the directory lost its write
+    permission, the disk is full), over the old file in place, so that a run that ends does
+    not keep saying "running". Returns the error when neither worked."""
+    text = json.dumps(summary, indent=2, allow_nan=False) + "\n"
+    try:
+        write_atomic(out / SUMMARY, text)
+    except OSError:
+        try:
+            with open(out / SUMMARY, "r+", encoding="utf-8") as stream:
+                stream.write(text)
+                stream.truncate()
+        except OSError as exc:
+            return exc
+    return None
+
+
 def simulate(
     loaded: LoadedExperiment,
     out: Path,
@@ -166,15 +234,16 @@ def simulate(
     """Run the given compensation stages of an experiment into the run directory `out`.
 
     Stops at the first stage that fails or is interrupted; that stage's log is written under
-    a marked name and the summary says how the run ended. `on_progress(stage, simulated_s,
-    duration_s)` is called as each stage goes on (see `run_stage`).
+    a marked name and the summary says how the run ended. A log that cannot be written fails
+    its stage (`log` null, `log_error` why), a summary that cannot be written fails the run.
+    `on_progress(stage, simulated_s, duration_s)` is called as each stage goes on (see
+    `run_stage`).
 
     Raises:
-        ConfigError: bad output directory or a set-up that cannot be built (the directory is
-            removed again if this call created it).
+        ConfigError: bad output directory, one that cannot be written to before anything ran,
+            or a set-up that cannot be built (the directory is removed again if this call
+            created it).
     """
-    from fcctl.logs import write_stage
-
     config = loaded.config
     created = prepare_directory(out, overwrite)
     summary: dict[str, Any] = {
@@ -188,8 +257,13 @@ def simulate(
     }
     result = RunResult(out, summary)
     try:
-        (out / CONFIG).write_text(resolved_yaml(config), encoding="utf-8")
-        write_json(out / SUMMARY, summary)
+        try:
+            (out / CONFIG).write_text(resolved_yaml(config), encoding="utf-8")
+            write_json(out / SUMMARY, summary)
+        except OSError as exc:
+            raise ConfigError.single(
+                str(out), f"cannot write the run directory: {exc}", path="--out"
+            ) from None
         for stage in stages:
             cfg = stage_config(config, stage)
             outcome, metrics = measure_stage(
@@ -197,24 +271,56 @@ def simulate(
                 should_stop=should_stop,
                 on_progress=None if on_progress is None else partial(on_progress, stage),
             )
-            record = outcome.record
-            name = log_name(stage, record.status)
-            if write_logs:
-                write_stage(record, out, name, plant_decimation=cfg.logging.plant_decimation)
-            metrics["log"] = name if write_logs else None
+            metrics["log"] = write_log(outcome, metrics, out, cfg) if write_logs else None
             summary["stages"][stage] = metrics
             result.outcomes[stage] = outcome
-            if outcome.error is not None:
-                summary["status"] = record.status
-                summary["error"] = str(outcome.error)
-                result.error = outcome.error
+            if outcome.error is None and (problem := save_summary(out, summary)) is not None:
+                result.error = _summary_error(summary, problem)
+            if outcome.error is not None or result.error is not None:
+                result.error = result.error or outcome.error
+                summary["status"] = outcome.record.status if outcome.error else FAILED
+                summary["error"] = str(result.error)
                 break
-            write_json(out / SUMMARY, summary)
         else:
             summary["status"] = COMPLETE
-        write_json(out / SUMMARY, summary)
     except ConfigError:
         if created:
             shutil.rmtree(out, ignore_errors=True)
         raise
+    problem = save_summary(out, summary)
+    if problem is not None:
+        if result.error is not None:
+            problem = OSError(f"{problem} (after: {result.error})")
+        result.error = _summary_error(summary, problem)
     return result
+
+
+def write_log(
+    outcome: StageOutcome, metrics: dict[str, Any], out: Path, config: ExperimentConfig
+) -> str | None:
+    """Write the stage's log under its marked name; returns that name, or None when it could
+    not be written (full disk, lost permissions, no memory to encode it): the stage then
+    fails for that reason, if it had not failed already, and `log_error` says why."""
+    from fcctl.logs import write_stage
+
+    record = outcome.record
+    name = log_name(config.controller.stage, record.status)
+    try:
+        write_stage(record, out, name, plant_decimation=config.logging.plant_decimation)
+    except (LogError, MemoryError) as exc:
+        metrics["log_error"] = reason = _reason(exc)
+        fail_stage(outcome, metrics, f"log {name}", reason, metrics["simulated_time_s"])
+        return None
+    return name
+
+
+def _summary_error(summary: dict[str, Any], problem: OSError) -> SimulationError:
+    """The run's failure when its summary.json cannot be written: it says `running` still,
+    or what it said after the last stage it could be written for."""
+    stages = [m for m in summary["stages"].values() if isinstance(m, dict)]
+    end = float(stages[-1].get("simulated_time_s", 0.0)) if stages else 0.0
+    return SimulationError(
+        f"cannot be written, the file on disk is out of date: {problem}",
+        time=end,
+        quantity=SUMMARY,
+    )

@@ -2,13 +2,16 @@
 
 One stage is one simulation of the configured experiment with one compensation stage. The
 loop records into preallocated `StageRecord` buffers; logs and plots are written afterwards
-from the record. A failure (divergence) or an interruption ends the loop early and returns
-the truncated record with its status, so that nothing recorded is lost and nothing looks
-complete that is not.
+from the record. A failure or an interruption ends the loop early and returns the truncated
+record with its status, so that nothing recorded is lost and nothing looks complete that is
+not. A failure is a diverging or non-finite state anywhere in the loop (the plant's, checked at
+every interface instant and once after the last step; the controller's decision; the robot's
+command), an unreachable pose, or a record that does not fit in memory.
 """
 
 from __future__ import annotations
 
+import math
 import time as wallclock
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -16,12 +19,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fcctl.config.models import ExperimentConfig
-from fcctl.control.controller import ForceController
+from fcctl.control.controller import CycleOutput, ForceController
 from fcctl.control.direct import DirectGains
 from fcctl.control.reference import Reference
 from fcctl.errors import RunInterrupted, SimulationError
 from fcctl.experiment.world import SimulatedWorld
-from fcctl.model.arm import ArmKinematics
+from fcctl.model.arm import ArmKinematics, load_arm
+from fcctl.robot.inner_loop import InnerLoop
 from fcctl.signals import StageRecord
 from fcctl.spatial import pose7, poses_from_deflections, rotate_inverse, se3_from_config
 from fcctl.status import FAILED, INTERRUPTED
@@ -94,12 +98,25 @@ def run_stage(
             simulated time and the stage's duration (s).
 
     Returns:
-        The stage's record (truncated and marked if the run failed or was interrupted).
+        The stage's record (truncated and marked if the run failed or was interrupted; empty
+        if its world or record did not fit in memory).
 
     Raises:
         ConfigError: the set-up cannot be built (URDF, unreachable pose, ...).
     """
-    world = SimulatedWorld(config)
+    try:
+        world = SimulatedWorld(config)
+        n_steps, ratio = world.n_steps, world.clock.steps_per_cycle
+        n_cycles = (n_steps + ratio - 1) // ratio
+        groups = record_groups(config)
+        rec = StageRecord.allocate(
+            config.controller.stage, world.joint_names, n_cycles, n_steps, groups
+        )
+        world.bind(rec, "object" in groups)
+        cycle_seconds = np.zeros(n_cycles)
+        readings = np.zeros((n_cycles, 6))
+    except MemoryError:
+        return _unallocated(config)
     reference = Reference(config)
     controller = ForceController(
         config,
@@ -108,35 +125,25 @@ def run_stage(
         world.mount,
         world.sensor_stiffness,
     )
-    n_steps, ratio = world.n_steps, world.clock.steps_per_cycle
-    n_cycles = (n_steps + ratio - 1) // ratio
-    groups = record_groups(config)
-    rec = StageRecord.allocate(
-        config.controller.stage, world.joint_names, n_cycles, n_steps, groups
-    )
-    world.bind(rec, "object" in groups)
     robot, sensor, objects, inner = world.robot, world.sensor, world.object_sensor, world.inner
     assert sensor is not None
     # The controller-rate signals from the cycle's values, by their sources in fcctl.signals.
     record_cycle = rec.cycle_recorder({"pose": pose7}).put
-    cycle_seconds = np.zeros(n_cycles)
     T_f_s, T_s_a = world.mount.T_f_s, world.mount.T_s_a
     T_w_b = se3_from_config(config.robot.base_pose)
     T_b_w, T_a_f = T_w_b.inverse(), (T_f_s * T_s_a).inverse()
     rec.tf[:, 0] = pose7(T_w_b)  # the fixed links of the chain
     rec.tf[:, 2] = pose7(T_f_s)
     rec.tf[:, 3] = pose7(T_s_a)
-    readings = np.zeros((n_cycles, 6))
 
     duration = n_steps * world.clock.plant_step
     error: SimulationError | RunInterrupted | None = None
     i_cycle = 0
-    i = 0
     start = wallclock.perf_counter()
     try:
         for i_cycle in range(n_cycles):
             world.begin_cycle(i_cycle)
-            i, t = world.clock.step, world.clock.time
+            t = world.clock.time
             if should_stop is not None:
                 signal_name = should_stop()
                 if signal_name is not None:
@@ -149,7 +156,9 @@ def run_stage(
             c0 = wallclock.perf_counter()
             out = controller.cycle(state, reading, measurement)
             cycle_seconds[i_cycle] = wallclock.perf_counter() - c0
+            check_decision(out)
             robot.send(out.segment)
+            check_command(inner, t)
             detection, tracking = out.detection, controller.tracking
             record_cycle(
                 i_cycle,
@@ -173,17 +182,30 @@ def run_stage(
             rec.tf[i_cycle, 1] = pose7(T_b_w * out.actual_pose * T_a_f)
             world.advance()
         else:
-            i_cycle, i = n_cycles, n_steps
+            i_cycle = n_cycles
+            world.plant.check()  # the steps of the last period, which no cycle began after
     except (SimulationError, RunInterrupted) as exc:
         error = exc
+    except MemoryError:
+        error = SimulationError(
+            "out of memory during the run", time=world.clock.time, quantity="memory"
+        )
+    except Exception as exc:  # a fault of fcctl itself: still a failed stage, not a crash
+        error = SimulationError(
+            f"internal error: {type(exc).__name__}: {exc}", time=world.clock.time, quantity="fcctl"
+        )
     wall = wallclock.perf_counter() - start
     if on_progress is not None:
         on_progress(duration if error is None else world.clock.time, duration)
-    rec.measured_deflection[:i_cycle] = poses_from_deflections(readings[:i_cycle])
-    n_rec = n_steps if error is None else i
-    wrench, quat = rec.contact_wrench_tcp[:n_rec], rec.tcp_pose[:n_rec, 3:]
-    wrench[:, :3] = rotate_inverse(quat, wrench[:, :3])  # world → real tcp frame, in bulk
-    wrench[:, 3:] = rotate_inverse(quat, wrench[:, 3:])
+    # Every plant step advanced is kept, those of a period that diverged included (the
+    # failing check comes at the next cycle's beginning): they show how it diverged.
+    n_rec = n_steps if error is None or i_cycle == n_cycles else world.clock.step
+    for rows in _chunks(i_cycle):  # in bulk, in bounded pieces: no record-sized temporaries
+        rec.measured_deflection[rows] = poses_from_deflections(readings[rows])
+    wrench, quat = rec.contact_wrench_tcp, rec.tcp_pose[:, 3:]
+    for rows in _chunks(n_rec):  # world → real tcp frame
+        wrench[rows, :3] = rotate_inverse(quat[rows], wrench[rows, :3])
+        wrench[rows, 3:] = rotate_inverse(quat[rows], wrench[rows, 3:])
     counts = InterfaceCounts(
         inner.sent_packets,
         inner.lost_packets,
@@ -194,7 +216,7 @@ def run_stage(
     gains = controller.direct.gains if controller.direct is not None else None
     if error is None:
         return StageOutcome(rec, None, cycle_seconds, wall, inner.starved_ticks, counts, gains)
-    record = rec.truncated(i_cycle, i)
+    record = rec.truncated(i_cycle, n_rec)
     record.status = INTERRUPTED if isinstance(error, RunInterrupted) else FAILED
     record.message = str(error)
     return StageOutcome(
@@ -202,10 +224,77 @@ def run_stage(
     )
 
 
+#: Rows per piece of the bulk conversions after the loop (bounded temporaries).
+CHUNK_ROWS = 1 << 16
+
+
+def _chunks(n: int) -> list[slice]:
+    return [slice(a, min(a + CHUNK_ROWS, n)) for a in range(0, n, CHUNK_ROWS)]
+
+
+def _finite(*values: np.ndarray) -> bool:
+    """True if every element is finite (NaN and ∞ propagate through the sums)."""
+    return math.isfinite(sum(float(v.sum()) for v in values))
+
+
+def check_decision(out: CycleOutput) -> None:
+    """Raise SimulationError if the controller's decision of this cycle is not finite: the
+    measured or desired wrench, or the desired pose (its segment starts there)."""
+    T_w_d = out.desired_pose
+    named = (
+        ("measured wrench", out.measured_wrench_tcp),
+        ("desired wrench", out.desired_wrench_tcp),
+        ("desired position", T_w_d.translation),
+        ("desired orientation", T_w_d.rotation),
+    )
+    if _finite(*(value for _, value in named)):
+        return
+    quantity, value = next((q, v) for q, v in named if not _finite(v))
+    raise SimulationError(
+        f"not finite: {np.array2string(value.ravel(), precision=4)}",
+        time=out.time,
+        quantity=f"controller {quantity}",
+    )
+
+
+def check_command(inner: InnerLoop, t: float) -> None:
+    """Raise SimulationError if the robot's joint command for the coming period (from the
+    segment it received over the interface) is not finite."""
+    if not _finite(inner.command_torque):
+        raise SimulationError(
+            "the joint command from the received segment is not finite",
+            time=t,
+            quantity="robot command",
+        )
+
+
+def _unallocated(config: ExperimentConfig) -> StageOutcome:
+    """A stage whose world or record did not fit in memory: failed at t = 0, nothing recorded
+    (an empty record, so that the stage still leaves its marked log)."""
+    step = config.plant.step
+    n_steps = round(config.task.duration / step)
+    error = SimulationError(
+        f"out of memory: {n_steps} plant steps (task.duration {config.task.duration:g} s "
+        f"at plant.step {step:g} s) do not fit; shorten task.duration",
+        time=0.0,
+        quantity="record",
+    )
+    arm, _ = load_arm(
+        config.robot.urdf, config.robot.flange_frame, se3_from_config(config.robot.base_pose)
+    )
+    names = tuple(arm.names[i] for i in range(1, arm.njoints))
+    record = StageRecord.allocate(config.controller.stage, names, 0, 0, record_groups(config))
+    record.status = FAILED
+    record.message = str(error)
+    return StageOutcome(record, error)
+
+
 __all__ = [
     "InterfaceCounts",
     "StageOutcome",
     "StopCheck",
+    "check_command",
+    "check_decision",
     "record_groups",
     "run_stage",
 ]
