@@ -263,7 +263,8 @@ def simulate(
 
     Raises:
         ConfigError: a bad config, override, stage or directory, located; nothing ran.
-        SimulationError: a stage diverged (with `check`); its `run` attribute holds the run
+        SimulationError: a stage failed (with `check`): it diverged or turned non-finite, ran
+            out of memory, or its log could not be written; its `run` attribute holds the run
             up to then, the failed stage's record included.
         RunInterrupted: Ctrl-C or SIGTERM stopped the run (with `check`); its `run` likewise.
     """

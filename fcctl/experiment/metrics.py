@@ -66,6 +66,12 @@ def _finite(value: float) -> float | None:
     return None if not np.isfinite(value) else float(value)
 
 
+def simulated_time(record: StageRecord, config: ExperimentConfig) -> float:
+    """How far the stage got [s]: the end of its last recorded plant step."""
+    t_p = record.plant_time
+    return float(t_p[-1] + config.plant.step) if len(t_p) else 0.0
+
+
 def stage_metrics(
     record: StageRecord, config: ExperimentConfig, normal_world: np.ndarray
 ) -> dict[str, Any]:
@@ -85,7 +91,7 @@ def stage_metrics(
     result: dict[str, Any] = {
         "status": record.status,
         "message": record.message,
-        "simulated_time_s": float(t_p[-1] + config.plant.step) if len(t_p) else 0.0,
+        "simulated_time_s": simulated_time(record, config),
         "contact_time_s": contact_time,
         "touch_time_s": touch_time,
         "contact_declared_s": declared,

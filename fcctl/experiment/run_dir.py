@@ -29,7 +29,7 @@ from fcctl import __version__
 from fcctl.config import LoadedExperiment, resolved_yaml
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError, FcctlError, RunInterrupted, SimulationError
-from fcctl.experiment.metrics import json_ready, stage_flags, stage_metrics
+from fcctl.experiment.metrics import json_ready, simulated_time, stage_flags, stage_metrics
 from fcctl.experiment.runner import ProgressCallback, StageOutcome, StopCheck, run_stage
 from fcctl.files import write_atomic
 from fcctl.logs.errors import LogError
@@ -87,7 +87,7 @@ def measure_stage(
             metrics.update(outcome_metrics(outcome, config))
         except Exception as exc:  # MemoryError included: the record stands, its numbers not
             metrics = {"status": record.status, "message": record.message}
-            metrics["simulated_time_s"] = end = _end_time(record, config)
+            metrics["simulated_time_s"] = end = simulated_time(record, config)
             fail_stage(outcome, metrics, "metrics", _reason(exc), end)
     metrics, non_finite = json_ready(metrics)
     if non_finite and outcome.error is None:
@@ -95,11 +95,6 @@ def measure_stage(
         fail_stage(outcome, metrics, "metrics", what, metrics["simulated_time_s"])
     metrics["flags"] = stage_flags(metrics, config)
     return outcome, metrics
-
-
-def _end_time(record: Any, config: ExperimentConfig) -> float:
-    t_p = record.plant_time
-    return float(t_p[-1] + config.plant.step) if len(t_p) else 0.0
 
 
 def _reason(exc: BaseException) -> str:
@@ -274,12 +269,13 @@ def simulate(
             metrics["log"] = write_log(outcome, metrics, out, cfg) if write_logs else None
             summary["stages"][stage] = metrics
             result.outcomes[stage] = outcome
-            if outcome.error is None and (problem := save_summary(out, summary)) is not None:
-                result.error = _summary_error(summary, problem)
-            if outcome.error is not None or result.error is not None:
-                result.error = result.error or outcome.error
+            error = outcome.error
+            if error is None and (problem := save_summary(out, summary)) is not None:
+                error = _summary_error(summary, problem)  # the stage itself is complete
+            if error is not None:
+                result.error = error
                 summary["status"] = outcome.record.status if outcome.error else FAILED
-                summary["error"] = str(result.error)
+                summary["error"] = str(error)
                 break
         else:
             summary["status"] = COMPLETE
@@ -288,9 +284,9 @@ def simulate(
             shutil.rmtree(out, ignore_errors=True)
         raise
     problem = save_summary(out, summary)
-    if problem is not None:
-        if result.error is not None:
-            problem = OSError(f"{problem} (after: {result.error})")
+    if problem is not None and not _is_summary_error(result.error):
+        if result.error is not None:  # say both: why the run failed, and that the file is old
+            problem = OSError(f"{problem} (the run failed: {result.error})")
         result.error = _summary_error(summary, problem)
     return result
 
@@ -312,6 +308,10 @@ def write_log(
         fail_stage(outcome, metrics, f"log {name}", reason, metrics["simulated_time_s"])
         return None
     return name
+
+
+def _is_summary_error(error: SimulationError | RunInterrupted | None) -> bool:
+    return isinstance(error, SimulationError) and error.quantity == SUMMARY
 
 
 def _summary_error(summary: dict[str, Any], problem: OSError) -> SimulationError:

@@ -187,9 +187,7 @@ def run_stage(
     except (SimulationError, RunInterrupted) as exc:
         error = exc
     except MemoryError:
-        error = SimulationError(
-            "out of memory during the run", time=world.clock.time, quantity="memory"
-        )
+        error = SimulationError("out of memory", time=world.clock.time, quantity="run")
     except Exception as exc:  # a fault of fcctl itself: still a failed stage, not a crash
         error = SimulationError(
             f"internal error: {type(exc).__name__}: {exc}", time=world.clock.time, quantity="fcctl"

@@ -71,6 +71,10 @@ def test_every_stage_holds_the_normal_force(point_surface, stage: str) -> None:
     metrics = point_surface[stage]
     assert abs(metrics["normal_force_final_error"]) < 0.05
     assert metrics["normal_force_final_max_deviation_per_period"] < 0.05
+    # ... so nothing is flagged: contact made and kept, the force within task.force_tolerance.
+    assert metrics["flags"] == {}
+    assert metrics["contact_lost_s"] is None
+    assert metrics["touch_time_s"] <= metrics["contact_time_s"] < metrics["touch_time_s"] + 0.02
 
 
 def test_form_fit_bounds_the_x_drift_and_the_tilt(point_surface) -> None:

@@ -85,7 +85,10 @@ def test_two_axes_give_a_heat_map_per_metric(write_spec: Write, tmp_path: Path) 
         if r["stage"] == "4.2"
         and r["values"] == {"contact.friction.coefficient": 0.2, "tool.tcp_offset.0": 0.35}
     )
-    assert grid[1, 1] == one["metrics"]["peak_normal_force_N"]
+    # The sensor noise of this spec trips the contact threshold in free space; the tool never
+    # reaches the hub in 1 s, so there is no peak contact force: an empty (NaN) cell.
+    peak = one["metrics"]["peak_normal_force_N"]
+    assert grid[1, 1] == peak if peak is not None else np.isnan(grid[1, 1])
     names = sorted(p.name for p in plot_sweep(out))
     assert names == [
         "desired_x_mm_end.pdf",
