@@ -196,20 +196,23 @@ def prepare_directory(out: Path, overwrite: bool) -> bool:
 
 def write_json(path: Path, data: dict[str, Any]) -> None:
     """Write JSON atomically (temporary file + rename): readers never see half a file."""
-    write_atomic(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
+    write_atomic(path, _json_text(data))
+
+
+def _json_text(data: dict[str, Any]) -> str:
+    return json.dumps(data, indent=2, allow_nan=False) + "\n"
 
 
 def save_summary(out: Path, summary: dict[str, Any]) -> OSError | None:
     """Write `summary.json` atomically; if that fails (the directory lost its write
     permission, the disk is full), over the old file in place, so that a run that ends does
     not keep saying "running". Returns the error when neither worked."""
-    text = json.dumps(summary, indent=2, allow_nan=False) + "\n"
     try:
-        write_atomic(out / SUMMARY, text)
+        write_json(out / SUMMARY, summary)
     except OSError:
         try:
             with open(out / SUMMARY, "r+", encoding="utf-8") as stream:
-                stream.write(text)
+                stream.write(_json_text(summary))
                 stream.truncate()
         except OSError as exc:
             return exc
