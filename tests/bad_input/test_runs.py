@@ -11,6 +11,7 @@ to a few seconds of simulated time, one stage.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -24,23 +25,31 @@ RUN = ("run/*",)
 FAILED = r"(?m)^run failed: t = \d+\.\d{4} s: "
 #: Nothing on stderr (a completed run says everything on stdout).
 QUIET = r"\A\Z"
-#: A config that diverges at once (a 2 kHz position loop at a 1 kHz servo step), kept short.
-DIVERGING = ("--set", "task.duration=0.3", "--set", "robot.servo.bandwidth=2000")
+#: A config that diverges at once: a 2 kHz position loop at a 1 kHz servo step.
+DIVERGING = ("robot.servo.bandwidth=2000",)
 
 
 def _sets(*sets: str) -> tuple[str, ...]:
     return tuple(arg for s in sets for arg in ("--set", s))
 
 
-def _diverges(id: str, *sets: str, quantity: str, duration: str = "0.5") -> Case:
+def _diverges(
+    id: str,
+    *sets: str,
+    quantity: str,
+    duration: str = "0.5",
+    options: tuple[str, ...] = (),
+    stdout: str = r"stage none: failed \(t = ",
+    leaves: tuple[str, ...] = RUN,
+) -> Case:
     return Case(
         id=id,
         category="runs",
-        argv=(*SIMULATE, *_sets(f"task.duration={duration}", *sets)),
+        argv=(*SIMULATE, *options, *_sets(f"task.duration={duration}", *sets)),
         exit_code=1,
         message=FAILED + quantity,
-        leaves=RUN,
-        stdout=r"stage none: failed \(t = ",
+        leaves=leaves,
+        stdout=stdout,
     )
 
 
@@ -57,6 +66,16 @@ def _completes(id: str, *sets: str, stdout: str, config: str = "paper/point_surf
 
 
 PULL = "controller.desired_wrench=[0, 0, -100, 0, 0, 0]"
+#: The options that change what a run writes and prints: name, options, what else to expect.
+OPTION_VARIANTS: list[tuple[str, tuple[str, ...], dict[str, Any]]] = [
+    (
+        "first-of-all-stages",
+        ("--stage", "all"),
+        {"leaves": ("run/config.yaml", "run/summary.json", "run/none.failed/*")},
+    ),
+    ("json", ("--json",), {"stdout": r'(?s)\A\{.*"status": "failed".*"error": "t = '}),
+    ("with-plot", ("--plot",), {"stdout": r"(?s)stage none: failed.*wrote run/fig09_x"}),
+]
 
 CASES = [
     # -- runs that diverge or turn non-finite: failed, reported, nothing lost -----------------
@@ -106,30 +125,17 @@ CASES = [
         duration="1e8",
         quantity=r"record: out of memory.*task\.duration",
     ),
-    Case(
-        id="runs-diverges-first-of-all-stages",
-        category="runs",
-        argv=(*SIMULATE, "--stage", "all", *DIVERGING),
-        exit_code=1,
-        message=FAILED + "plant state",
-        leaves=("run/config.yaml", "run/summary.json", "run/none.failed/*"),
-    ),
-    Case(
-        id="runs-diverges-json",
-        category="runs",
-        argv=(*SIMULATE, "--json", *DIVERGING),
-        exit_code=1,
-        message=FAILED + "plant state",
-        leaves=RUN,
-        stdout=r'(?s)\A\{.*"status": "failed".*"error": "t = ',
-    ),
-    Case(
-        id="runs-diverges-with-plot",
-        category="runs",
-        argv=(*SIMULATE, "--plot", *DIVERGING),
-        exit_code=1,
-        message=FAILED + "plant state",
-        leaves=RUN,
+    # the same failure through each option that changes what a run writes and prints
+    *(
+        _diverges(
+            f"runs-diverges-{name}",
+            *DIVERGING,
+            quantity="plant state",
+            duration="0.3",
+            options=options,
+            **expected,
+        )
+        for name, options, expected in OPTION_VARIANTS
     ),
     Case(
         id="runs-direct-control-diverges",

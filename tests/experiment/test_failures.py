@@ -206,21 +206,26 @@ def test_a_log_that_cannot_be_written_fails_the_run_and_says_why(tmp_path: Path)
 def _make_unwritable(directory: Path) -> Callable[[], None] | None:
     """Take away the right to create files in `directory` (chmod, or for root, which chmod
     does not stop, the immutable attribute); the undo, or None where neither works here."""
-    undo: Callable[[], None]
-    if os.geteuid() != 0:
+    root = os.geteuid() == 0
+
+    def undo() -> None:
+        if root:
+            subprocess.run(["chattr", "-i", str(directory)], check=False, capture_output=True)
+        else:
+            directory.chmod(0o755)
+
+    if not root:
         directory.chmod(0o555)
-        undo = lambda: directory.chmod(0o755)  # noqa: E731
-    elif shutil.which("chattr") is not None:
-        if subprocess.run(["chattr", "+i", str(directory)], capture_output=True).returncode:
-            return None
-        undo = lambda: subprocess.run(["chattr", "-i", str(directory)], check=False)  # noqa: E731
-    else:
+    elif (
+        shutil.which("chattr") is None
+        or subprocess.run(["chattr", "+i", str(directory)], capture_output=True).returncode
+    ):
         return None
     try:
         (directory / "probe").touch()
     except OSError:
         return undo
-    (directory / "probe").unlink()
+    (directory / "probe").unlink()  # the right is still there: this system cannot take it
     undo()
     return None
 
