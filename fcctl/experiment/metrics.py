@@ -23,6 +23,7 @@ from fcctl.config.models import ExperimentConfig
 from fcctl.ports import PHASE_CONTACT
 from fcctl.signals import StageRecord
 from fcctl.spatial import relative_quaternions, rotate_inverse, rotation_vectors
+from fcctl.status import COMPLETE
 
 #: The hold window starts this long after the desired force has been reached [s].
 SETTLE_TIME = 1.0
@@ -348,8 +349,6 @@ def stage_flags(metrics: dict[str, Any], config: ExperimentConfig) -> dict[str, 
     the final window is off the desired one by more than `task.force_tolerance` (a share of
     |f_d|). A failed or interrupted stage carries its reason instead.
     """
-    from fcctl.status import COMPLETE
-
     if metrics.get("status") != COMPLETE:
         return {}
     flags: dict[str, str] = {}

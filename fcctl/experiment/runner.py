@@ -230,35 +230,40 @@ def _chunks(n: int) -> list[slice]:
     return [slice(a, min(a + CHUNK_ROWS, n)) for a in range(0, n, CHUNK_ROWS)]
 
 
-def _finite(*values: np.ndarray) -> bool:
-    """True if every element is finite (NaN and ∞ propagate through the sums)."""
-    return math.isfinite(sum(float(v.sum()) for v in values))
-
-
 def check_decision(out: CycleOutput) -> None:
     """Raise SimulationError if the controller's decision of this cycle is not finite: the
-    measured or desired wrench, or the desired pose (its segment starts there)."""
+    measured or desired wrench, or the desired pose (its segment starts there).
+
+    NaN and ∞ propagate through a sum; the sum is of Python floats, written out: for the few
+    small arrays of a cycle that costs a fraction of numpy's per-call overhead.
+    """
     T_w_d = out.desired_pose
-    named = (
+    total = (
+        sum(out.measured_wrench_tcp.tolist())
+        + sum(out.desired_wrench_tcp.tolist())
+        + sum(T_w_d.translation.tolist())
+        + sum(T_w_d.rotation.ravel().tolist())
+    )
+    if math.isfinite(total):
+        return
+    for quantity, value in (
         ("measured wrench", out.measured_wrench_tcp),
         ("desired wrench", out.desired_wrench_tcp),
         ("desired position", T_w_d.translation),
         ("desired orientation", T_w_d.rotation),
-    )
-    if _finite(*(value for _, value in named)):
-        return
-    quantity, value = next((q, v) for q, v in named if not _finite(v))
-    raise SimulationError(
-        f"not finite: {np.array2string(value.ravel(), precision=4)}",
-        time=out.time,
-        quantity=f"controller {quantity}",
-    )
+    ):
+        if not np.isfinite(value).all():
+            raise SimulationError(
+                f"not finite: {np.array2string(value.ravel(), precision=4)}",
+                time=out.time,
+                quantity=f"controller {quantity}",
+            )
 
 
 def check_command(inner: InnerLoop, t: float) -> None:
     """Raise SimulationError if the robot's joint command for the coming period (from the
     segment it received over the interface) is not finite."""
-    if not _finite(inner.command_torque):
+    if not math.isfinite(float(inner.command_torque.sum())):
         raise SimulationError(
             "the joint command from the received segment is not finite",
             time=t,

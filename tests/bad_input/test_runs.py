@@ -120,10 +120,15 @@ CASES = [
         quantity="plant state",
         duration="0.3",
     ),
-    _diverges(
-        "runs-huge-duration-out-of-memory",  # 10^11 plant steps: the record cannot be allocated
-        duration="1e8",
-        quantity=r"record: out of memory.*task\.duration",
+    Case(  # 10^11 plant steps: the record cannot be allocated, at run time
+        id="runs-huge-duration-out-of-memory",
+        category="runs",
+        argv=(*SIMULATE, *_sets("task.duration=1e8")),
+        exit_code=1,
+        message=FAILED + r"record: out of memory.*task\.duration",
+        leaves=RUN,
+        # past the validation's memory budget (config/record.py): the run itself must cope
+        env={"FCCTL_MEMORY_BUDGET": "1000000T"},
     ),
     # the same failure through each option that changes what a run writes and prints
     *(

@@ -173,7 +173,9 @@ def test_a_record_that_does_not_fit_in_memory_is_a_failed_run(tmp_path: Path) ->
         tmp_path,
         "task.duration=1500",
         preexec=_limit_address_space,
-        env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
+        # one BLAS thread: a smaller, steadier address space; a memory budget that lets the
+        # config past validation (config/record.py), so that it is the run that meets the limit
+        env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "FCCTL_MEMORY_BUDGET": "100G"},
     )
     reason = _one_failure_line(done)
     assert reason.startswith("t = 0.0000 s: record: out of memory"), reason
