@@ -189,7 +189,8 @@ def stage_metrics(
 def _contact_loss(
     t_p: np.ndarray, touching: np.ndarray, ramp_end: float, step: float
 ) -> dict[str, Any]:
-    """Contact lost during the hold, from the ground truth at plant rate.
+    """Contact lost once the desired force is applied in full (after the force ramp: the
+    hold), from the ground truth at plant rate.
 
     A loss is a stretch without contact force after the first touch that lasts into the
     time after the force ramp (bounces at the impact, over before the ramp ends, are not
@@ -344,7 +345,7 @@ def stage_flags(metrics: dict[str, Any], config: ExperimentConfig) -> dict[str, 
     no_contact: a contact model is configured but the tool never touched the object (or
     the controller never declared the contact it made); early_contact: the controller
     declared contact more than a period before the tool touched the object; contact_lost: the
-    tool came off the object during the hold; no_hold: the run ended before the hold window
+    tool came off the object after the force ramp; no_hold: the run ended before the hold window
     began, so the force figures are those of the ramp; force_error: the mean normal force of
     the final window is off the desired one by more than `task.force_tolerance` (a share of
     |f_d|). A failed or interrupted stage carries its reason instead.
@@ -378,7 +379,7 @@ def stage_flags(metrics: dict[str, Any], config: ExperimentConfig) -> dict[str, 
     if lost is not None:
         flags["contact_lost"] = (
             f"contact lost at {lost:.2f} s, off the object for "
-            f"{metrics['contact_lost_duration_s']:.2f} s during the hold"
+            f"{metrics['contact_lost_duration_s']:.2f} s after the force ramp"
         )
     hold_start, end = metrics.get("hold_start_s"), metrics["simulated_time_s"]
     if hold_start is not None and hold_start >= end:
