@@ -471,9 +471,21 @@ def sweep(
             help="Run on an existing Dask cluster instead, e.g. tcp://HOST:8786 (its scheduler)."
         ),
     ] = None,
+    scheduler_timeout: Annotated[
+        float | None,
+        typer.Option(
+            min=0.1,
+            max=600.0,
+            help="Seconds to reach the --scheduler before giving up (exit 2); default 2.",
+        ),
+    ] = None,
     set_: SetOption = None,
     retry_failed: Annotated[
-        bool, typer.Option("--retry-failed", help="Run the runs recorded as failed again.")
+        bool,
+        typer.Option(
+            "--retry-failed",
+            help="Run the runs recorded as failed (in the simulation) again.",
+        ),
     ] = False,
     overwrite: OverwriteOption = False,
     json: JsonOption = False,
@@ -483,7 +495,8 @@ def sweep(
     """Run a parameter study: every run of a sweep spec, results in DIR/results.csv and .parquet.
 
     Exit code 0 when every run is recorded (failed runs are results too, listed at the end),
-    1 when the sweep was interrupted, 2 on a bad spec or directory.
+    1 when the sweep was interrupted (a signal, a lost Dask scheduler or worker: its runs stay
+    pending for the same command to finish), 2 on a bad spec, directory or scheduler address.
     """
     from fcctl.experiment.interrupt import stop_on_signals
     from fcctl.progress import SweepBar
@@ -492,26 +505,38 @@ def sweep(
     output = _output(quiet, verbose, json)
     if workers is not None and scheduler is not None:
         _fail(2, "error: give either --workers (local processes) or --scheduler (Dask), not both")
-    loaded = guarded(lambda: load_sweep(spec, set_ or []))
     executor: Executor = (
-        DaskExecutor(scheduler) if scheduler is not None else LocalExecutor(workers)
+        LocalExecutor(workers)
+        if scheduler is None
+        else DaskExecutor(scheduler)
+        if scheduler_timeout is None
+        else DaskExecutor(scheduler, timeout=scheduler_timeout)
     )
-    output.note(f"sweep {loaded.spec.name}: {len(loaded.runs)} runs on {executor.description}")
-    with (
-        stop_on_signals() as flag,
-        SweepBar(loaded.spec.name, enabled=output.progress) as bar,
-    ):
-        result = guarded(
-            lambda: run_sweep(
-                loaded,
-                out,
-                executor=executor,
-                should_stop=flag,
-                on_progress=bar,
-                overwrite=overwrite,
-                retry_failed=retry_failed,
+    if scheduler is not None:
+        _quiet_dask_logging(verbose)
+        _connect(executor)  # first: a bad address is known within the timeout
+    try:
+        loaded = guarded(lambda: load_sweep(spec, set_ or []))
+        output.note(f"sweep {loaded.spec.name}: {len(loaded.runs)} runs on {executor.description}")
+        with (
+            stop_on_signals() as flag,
+            SweepBar(loaded.spec.name, enabled=output.progress) as bar,
+        ):
+            result = guarded(
+                lambda: run_sweep(
+                    loaded,
+                    out,
+                    executor=executor,
+                    should_stop=flag,
+                    on_progress=bar,
+                    overwrite=overwrite,
+                    retry_failed=retry_failed,
+                )
             )
-        )
+    finally:
+        executor.close()
+    if retry_failed and not result.retried:
+        output.note("--retry-failed: no run was recorded as failed; nothing to retry")
     if result.skipped:
         output.say(f"{result.skipped} of {result.total} runs were already recorded")
     output.say(
@@ -525,7 +550,7 @@ def sweep(
     output.say(f"results: {result.tables[0]}, {result.tables[1]}")
     output.document(
         {
-            "status": "complete" if not result.pending else "incomplete",
+            "status": "complete" if not result.pending else "interrupted",
             "name": loaded.spec.name,
             "directory": str(result.directory),
             "total": result.total,
@@ -535,6 +560,7 @@ def sweep(
             "failed": result.failed,
             "pending": result.pending,
             "stopped_by": result.stopped_by,
+            "interrupted_by": result.interrupted_by,
             "tables": [str(t) for t in result.tables],
             "failures": [
                 {"index": index, "run_id": run_id, "error": error}
@@ -543,8 +569,39 @@ def sweep(
         }
     )
     if result.pending:
-        reason = f"interrupted by {result.stopped_by}" if result.stopped_by else "incomplete"
-        _exit(1, f"sweep {reason}: run the same command again to do the {result.pending} left")
+        why = (
+            f"sweep interrupted by {result.stopped_by}"
+            if result.stopped_by
+            else f"sweep interrupted: {result.lost}"
+        )
+        _exit(
+            1,
+            f"{why}; {result.pending} of {result.total} runs pending; "
+            "run the same command again to finish them",
+        )
+
+
+def _connect(executor: Any) -> None:
+    """Reach the Dask scheduler, or end the command: a bad address is bad input (exit 2)."""
+    from fcctl.sweeps.cluster import SchedulerUnreachable
+
+    try:
+        executor.connect()
+    except SchedulerUnreachable as exc:
+        _fail(2, f"error: --scheduler {exc}")
+
+
+def _quiet_dask_logging(verbose: bool) -> None:
+    """distributed logs to stderr on its own (a lost connection is a page of tracebacks); the
+    command says what happened in one line instead. With --verbose, its warnings stay."""
+    import logging
+
+    import distributed  # noqa: F401  (configures its loggers on import; set them after)
+
+    level = logging.WARNING if verbose else logging.CRITICAL + 1
+    names = [n for n in logging.root.manager.loggerDict if n.split(".")[0] == "distributed"]
+    for name in ["distributed", *names]:
+        logging.getLogger(name).setLevel(level)
 
 
 @app.command()
@@ -571,7 +628,8 @@ def compare(
     Writes DIR/summary.json (the table of the metrics and, per contrast, which variant is
     better for each metric and axis value), DIR/results.csv and, with keep: runs, every run's
     directory under DIR/runs/. Exit code 0 when every run completed, 1 when one failed or the
-    comparison was interrupted, 2 on a bad spec.
+    comparison was interrupted (a signal, a lost worker process: its runs stay pending, and
+    the same command runs only those), 2 on a bad spec or directory.
     """
     from fcctl.comparisons import load_comparison, run_comparison, table_text
     from fcctl.experiment.interrupt import stop_on_signals
@@ -608,14 +666,27 @@ def compare(
             f"contrast {entry['name']}: {entry['a']} better {count['a']}, "
             f"{entry['b']} better {count['b']}, ties {count['tie']} (metric × axis value)"
         )
+    if result.skipped:
+        output.say(f"{result.skipped} of {len(loaded.runs)} runs were already recorded")
     output.say(f"comparison directory: {result.directory}  (status: {result.summary['status']})")
     figures: list[Path] = []
-    if plot:
+    if plot and result.pending:
+        output.note("no figures: runs are pending (run the same command again to finish them)")
+    elif plot:
         with contextlib.suppress(typer.Exit):
             figures = _plot(result.directory, output)
     output.document(_directory_document(result.summary, result.directory, figures))
-    if result.stopped_by is not None:
-        _exit(1, f"comparison interrupted by {result.stopped_by}")
+    if result.pending:
+        why = (
+            f"comparison interrupted by {result.stopped_by}"
+            if result.stopped_by
+            else f"comparison interrupted: {result.lost}"
+        )
+        _exit(
+            1,
+            f"{why}; {result.pending} of {len(loaded.runs)} runs pending; "
+            "run the same command again to finish them",
+        )
     if result.failed:
         _exit(1, f"{result.failed} run(s) failed (see the status column)")
 

@@ -187,13 +187,16 @@ def sweep(
         overrides: dotted path → value for the base experiment of every run.
         retry_failed: run the runs recorded as failed again.
         overwrite: empty `out` first if it holds something else.
-        check: raise `RunInterrupted` when Ctrl-C stopped the sweep (failed runs are rows).
+        check: raise `RunInterrupted` when Ctrl-C stopped the sweep, `InfrastructureLost`
+            when its Dask scheduler or workers were lost (failed runs are rows).
         on_progress: called after each recorded run.
 
     Raises:
         ConfigError: a bad spec, override or directory, located.
         RunInterrupted: stopped before every run was recorded (with `check`); its `run`
             holds the results so far.
+        InfrastructureLost: the same, for a lost scheduler or worker.
+        SchedulerUnreachable: no Dask scheduler answers at `scheduler`.
     """
     from fcctl.experiment.interrupt import stop_on_signals
     from fcctl.sweeps import (
@@ -233,11 +236,25 @@ def sweep(
             retry_failed=retry_failed,
         )
     results = _sweep_results(Path(out), result.stopped_by)
-    if check and result.stopped_by is not None:
-        error = RunInterrupted(result.stopped_by)
-        error.run = results
-        raise error
+    if check:
+        _raise_interrupted(result.stopped_by, result.lost, results)
     return results
+
+
+def _raise_interrupted(stopped_by: str | None, lost: str | None, results: object) -> None:
+    """Raise `RunInterrupted` (a signal) or `InfrastructureLost` (a lost scheduler or worker)
+    for a study that left runs pending, with the results so far as its `run`."""
+    from fcctl.sweeps import InfrastructureLost
+
+    error: RunInterrupted | InfrastructureLost
+    if stopped_by is not None:
+        error = RunInterrupted(stopped_by)
+    elif lost is not None:
+        error = InfrastructureLost(lost)
+    else:
+        return
+    error.run = results
+    raise error
 
 
 def load_sweep_results(directory: str | os.PathLike[str]) -> SweepResults:
@@ -354,13 +371,15 @@ def compare(
         workers: local worker processes (default: every core); 1 runs in this process.
         overrides: dotted path → value for every run, applied last.
         overwrite: replace the contents of an existing `out`.
-        check: raise `RunInterrupted` when Ctrl-C stopped the comparison (a failed run is a
-            row with status failed, and the comparison's status says failed).
+        check: raise `RunInterrupted` when Ctrl-C stopped the comparison, `InfrastructureLost`
+            when a worker process was lost (a failed run is a row with status failed, and
+            the comparison's status says failed).
 
     Raises:
         ConfigError: a bad spec, override or directory, located.
         RunInterrupted: stopped before every run ended (with `check`); its `run` holds the
             results so far.
+        InfrastructureLost: the same, for a lost worker process.
     """
     from fcctl.comparisons import CompareSpec, load_comparison
     from fcctl.comparisons import run_comparison as run
@@ -374,10 +393,8 @@ def compare(
     with stop_on_signals() as flag:
         result = run(loaded, Path(out), workers=workers, should_stop=flag, overwrite=overwrite)
     results = load_comparison_results(out)
-    if check and result.stopped_by is not None:
-        error = RunInterrupted(result.stopped_by)
-        error.run = results
-        raise error
+    if check:
+        _raise_interrupted(result.stopped_by, result.lost, results)
     return results
 
 

@@ -14,23 +14,24 @@ workers there are.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
-import shutil
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
 from ruamel.yaml import YAMLError
 
 from fcctl.comparisons.spec import CompareSpec
-from fcctl.config import load_experiment
+from fcctl.config import load_experiment, resolved_yaml
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError, Problem
 from fcctl.files import slug, write_atomic
 from fcctl.schema.loader import YamlDocument, dump_yaml, read_yaml, validate
-from fcctl.status import COMPLETE, FAILED, INTERRUPTED, PENDING
+from fcctl.status import COMPLETE, FAILED, INTERRUPTED, PENDING, RUNNING
 from fcctl.sweeps.points import (
     config_file,
     flow,
@@ -75,6 +76,15 @@ class Comparison:
 
     def resolved_yaml(self) -> str:
         return dump_yaml(self.resolved)
+
+    @cached_property
+    def configs_sha256(self) -> str:
+        """A digest of every run's resolved experiment config: a resumed comparison checks
+        that its base and variant files did not change since it started."""
+        digest = hashlib.sha256()
+        for run in self.runs:
+            digest.update(resolved_yaml(run.config).encode())
+        return digest.hexdigest()
 
 
 def load_comparison(path: str | Path | YamlDocument, overrides: tuple[str, ...] = ()) -> Comparison:
@@ -145,7 +155,18 @@ class CompareResult:
     directory: Path
     summary: dict[str, Any]
     failed: int
-    stopped_by: str | None
+    stopped_by: str | None  # the signal that stopped it
+    lost: str | None = None  # the infrastructure error that stopped it (`InfrastructureLost`)
+    skipped: int = 0  # runs recorded by an earlier invocation into the same directory
+
+    @property
+    def interrupted_by(self) -> str | None:
+        """Why runs are pending: the signal or the infrastructure error; None when none are."""
+        return self.stopped_by or self.lost
+
+    @property
+    def pending(self) -> int:
+        return sum(1 for r in self.summary["results"] if r["status"] == PENDING)
 
 
 def run_comparison(
@@ -159,15 +180,19 @@ def run_comparison(
 ) -> CompareResult:
     """Run every run of the comparison into `out` and write its summary and table.
 
-    Raises:
-        ConfigError: `out` exists and is not empty (without `overwrite`), or is a file.
-    """
-    from fcctl.experiment.run_dir import prepare_directory
-    from fcctl.sweeps.executors import InProcessExecutor, LocalExecutor
+    summary.json is rewritten after every run (status `running` until the last one), so a
+    comparison that is interrupted (a signal, a lost worker process) or killed hard keeps the
+    runs that finished; the same call on the same directory runs only the rest. A lost worker
+    is not a result: its runs stay `pending` and the summary says `interrupted`.
 
-    prepare_directory(out, overwrite)
+    Raises:
+        ConfigError: `out` is a file, or holds something other than this comparison (without
+            `overwrite`).
+    """
+    from fcctl.sweeps.executors import InfrastructureLost, InProcessExecutor, LocalExecutor
+
+    done = _prepare(comparison, out, overwrite)
     spec = comparison.spec
-    write_atomic(out / SPEC_FILE, comparison.resolved_yaml())
     keep = spec.keep == "runs"
     if keep:
         (out / RUNS_DIR).mkdir(exist_ok=True)
@@ -179,27 +204,88 @@ def run_comparison(
             run.run_id, run.config, tuple(names), str(out / RUNS_DIR / run.slug) if keep else None
         )
         for run in comparison.runs
+        if run.run_id not in done
     ]
     executor = InProcessExecutor() if workers == 1 else LocalExecutor(workers)
-    outcomes: dict[str, RunOutcome] = {}
+    outcomes: dict[str, RunOutcome] = dict(done)
     by_id = {run.run_id: run for run in comparison.runs}
-    for outcome in executor.run(tasks, should_stop):
-        outcomes[outcome.run_id] = outcome
-        if on_run is not None:
-            on_run(by_id[outcome.run_id], outcome)
+    lost: str | None = None
+    _write_summary(out, comparison_summary(comparison, outcomes, None, running=True))
+    try:
+        for outcome in executor.run(tasks, should_stop):
+            if outcome.status == INTERRUPTED:
+                continue  # not a result: it runs again next time
+            outcomes[outcome.run_id] = outcome
+            if on_run is not None:
+                on_run(by_id[outcome.run_id], outcome)
+            if len(outcomes) < len(comparison.runs):  # the last one is written below
+                _write_summary(out, comparison_summary(comparison, outcomes, None, running=True))
+    except InfrastructureLost as exc:
+        lost = str(exc)  # what finished is kept; the rest is pending
     stopped = should_stop() if should_stop is not None else None
-    summary = comparison_summary(comparison, outcomes, stopped)
-    write_atomic(out / SUMMARY_FILE, json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    summary = comparison_summary(comparison, outcomes, stopped or lost)
+    _write_summary(out, summary)
     columns = summary["table"]["columns"]
     write_csv(
         out / CSV_FILE,
         columns,
         [dict(zip(columns, row, strict=True)) for row in summary["table"]["rows"]],
     )
-    if not keep:
-        shutil.rmtree(out / RUNS_DIR, ignore_errors=True)
     failed = sum(1 for o in outcomes.values() if o.status == FAILED)
-    return CompareResult(out, summary, failed, stopped)
+    return CompareResult(out, summary, failed, stopped, lost, len(done))
+
+
+def _write_summary(out: Path, summary: dict[str, Any]) -> None:
+    write_atomic(out / SUMMARY_FILE, json.dumps(summary, indent=2, allow_nan=False) + "\n")
+
+
+def _prepare(comparison: Comparison, out: Path, overwrite: bool) -> dict[str, RunOutcome]:
+    """Create the comparison directory, or resume the same comparison in it: the outcomes of
+    the runs it recorded already (complete or failed), by run id."""
+    from fcctl.experiment.run_dir import prepare_directory
+
+    text = comparison.resolved_yaml()
+    spec_file = out / SPEC_FILE
+    if not overwrite and spec_file.is_file():
+        differs = (
+            "the spec"
+            if spec_file.read_text(encoding="utf-8") != text
+            else "the experiment configs of its runs (a base or variant file changed)"
+            if _summary_of(out).get("configs_sha256") != comparison.configs_sha256
+            else None
+        )
+        if differs is not None:
+            raise ConfigError.single(
+                str(spec_file),
+                f"this directory holds a different comparison (it differs in {differs}); "
+                "resume it with what it was started with, choose another --out, or pass "
+                "--overwrite to start again",
+            )
+        return _recorded(comparison, _summary_of(out))
+    prepare_directory(out, overwrite)
+    write_atomic(spec_file, text)
+    return {}
+
+
+def _summary_of(out: Path) -> dict[str, Any]:
+    """A comparison directory's summary.json; empty if there is none (it is written
+    atomically, so it is whole or missing) or it is not an object."""
+    try:
+        summary = json.loads((out / SUMMARY_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return summary if isinstance(summary, dict) else {}
+
+
+def _recorded(comparison: Comparison, summary: dict[str, Any]) -> dict[str, RunOutcome]:
+    """The outcomes of the runs a summary recorded (complete or failed), by run id."""
+    ids = {run.run_id for run in comparison.runs}
+    results = summary.get("results")
+    return {
+        r["run_id"]: RunOutcome(r["run_id"], r["status"], r.get("error"), dict(r["metrics"]))
+        for r in (results if isinstance(results, list) else [])
+        if isinstance(r, dict) and r.get("run_id") in ids and r.get("status") in (COMPLETE, FAILED)
+    }
 
 
 def _finite(value: Any) -> Any:
@@ -209,15 +295,25 @@ def _finite(value: Any) -> Any:
 
 
 def comparison_summary(
-    comparison: Comparison, outcomes: dict[str, RunOutcome], stopped: str | None
+    comparison: Comparison,
+    outcomes: dict[str, RunOutcome],
+    interrupted_by: str | None,
+    *,
+    running: bool = False,
 ) -> dict[str, Any]:
-    """The summary.json of a comparison from its runs' outcomes."""
+    """The summary.json of a comparison from its runs' outcomes.
+
+    Its status: `running` while runs are under way (a comparison killed hard stays so);
+    `interrupted` when `interrupted_by` (a signal or an infrastructure error) left runs
+    pending; else `complete`, or `failed` when a run failed.
+    """
     spec = comparison.spec
     results = []
     for run in comparison.runs:
         outcome = outcomes.get(run.run_id)
         results.append(
             {
+                "run_id": run.run_id,
                 "variant": run.variant,
                 "value": run.value,
                 "run": f"{RUNS_DIR}/{run.slug}" if spec.keep == "runs" else None,
@@ -227,7 +323,16 @@ def comparison_summary(
             }
         )
     complete = all(r["status"] == COMPLETE for r in results)
-    status = INTERRUPTED if stopped else COMPLETE if complete else FAILED
+    pending = any(r["status"] == PENDING for r in results)
+    status = (
+        RUNNING
+        if running
+        else INTERRUPTED
+        if interrupted_by and pending
+        else COMPLETE
+        if complete
+        else FAILED
+    )
     columns = ["variant", *([spec.axis.path] if spec.axis else []), "status", *spec.metrics]
     rows = [
         [
@@ -242,7 +347,8 @@ def comparison_summary(
         "name": spec.name,
         "description": spec.description,
         "status": status,
-        "interrupted_by": stopped,
+        "interrupted_by": interrupted_by if status == INTERRUPTED else None,
+        "configs_sha256": comparison.configs_sha256,
         "axis": (
             {
                 "path": spec.axis.path,

@@ -10,10 +10,11 @@ directory again does only what is missing. See `fcctl.sweeps.results` for the di
 
 from __future__ import annotations
 
+from fcctl.sweeps.cluster import DaskExecutor, SchedulerUnreachable
 from fcctl.sweeps.executors import (
-    DaskExecutor,
     Executor,
     ExecutorError,
+    InfrastructureLost,
     InProcessExecutor,
     LocalExecutor,
 )
@@ -28,10 +29,12 @@ __all__ = [
     "Executor",
     "ExecutorError",
     "InProcessExecutor",
+    "InfrastructureLost",
     "LocalExecutor",
     "RandomSpec",
     "RangeSpec",
     "Run",
+    "SchedulerUnreachable",
     "Sweep",
     "SweepProgress",
     "SweepResult",

@@ -8,9 +8,13 @@ Stopping: when `should_stop` returns a signal name, an executor submits nothing 
 runs in flight to stop (local processes stop at their next interface cycle; Dask futures are
 cancelled), yields what finished and returns. Interrupted runs are not results.
 
-A local worker that dies (killed, out of memory, a crash in native code) breaks the process
-pool. The runs that were in flight are then suspects: each is run again alone in a fresh pool,
-and only a run that kills its worker when alone is recorded as failed.
+Infrastructure errors are never results. A local worker that dies (killed, out of memory, a
+crash in native code) breaks the process pool; the runs that were in flight are then suspects,
+each run again alone in a fresh pool. A run whose worker dies again when it runs alone is left
+pending, not failed (whether the run or the machine killed it cannot be told apart), and the
+executor raises `InfrastructureLost` naming it once the other runs are done; so do workers that
+die before any run came back. Only what `execute` returns is recorded, and it never raises.
+The Dask executor (`fcctl.sweeps.cluster`) follows the same rule.
 """
 
 from __future__ import annotations
@@ -27,11 +31,11 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Protocol
 
 from fcctl.errors import FcctlError
-from fcctl.status import FAILED
 from fcctl.sweeps.worker import RunOutcome, RunTask, StopCheck, execute
 
-#: The error of a run that killed its worker process.
-WORKER_DIED = "the worker process died during this run (killed, out of memory or a crash)"
+#: Why a run is left pending whose worker process died twice, the second time running it
+#: alone: the run may have caused it, or the machine (a kill, the out-of-memory killer).
+WORKER_DIED = "its worker process died, also when it ran alone (killed, out of memory or a crash)"
 
 #: How often an executor looks at `should_stop` while it waits for runs [s].
 POLL_INTERVAL = 0.1
@@ -42,6 +46,14 @@ class Executor(Protocol):
 
     description: str
 
+    def connect(self) -> None:
+        """Get ready to run (reach a cluster), before the sweep writes anything."""
+        ...
+
+    def close(self) -> None:
+        """Let go of what `connect` or `run` holds (a cluster's client)."""
+        ...
+
     def run(self, tasks: Sequence[RunTask], should_stop: StopCheck | None) -> Iterator[RunOutcome]:
         """Yield one outcome per finished task (fewer when stopped)."""
         ...
@@ -51,6 +63,12 @@ class InProcessExecutor:
     """One run after the other in this process (tests, debugging)."""
 
     description = "in this process"
+
+    def connect(self) -> None:
+        """Nothing to reach."""
+
+    def close(self) -> None:
+        """Nothing held."""
 
     def run(self, tasks: Sequence[RunTask], should_stop: StopCheck | None) -> Iterator[RunOutcome]:
         for task in tasks:
@@ -95,6 +113,12 @@ class LocalExecutor:
         self.description = f"{self.workers} local worker process{'es' * (self.workers > 1)}"
         self.restarts = 0
 
+    def connect(self) -> None:
+        """Nothing to reach: the worker processes start with the run."""
+
+    def close(self) -> None:
+        """Nothing held: `run` shuts its pool down."""
+
     def _pool(self, context: Any, stop_event: Any) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(
             max_workers=self.workers,
@@ -110,6 +134,7 @@ class LocalExecutor:
         suspects: deque[RunTask] = deque()
         isolated: set[str] = set()  # suspects that ran alone
         inflight: dict[Future[RunOutcome], RunTask] = {}
+        lost: list[tuple[str, str]] = []  # (run id, why) of runs left pending
         pool = self._pool(context, stop_event)
         stopping = False
         healthy = False  # a run came back from a worker: the workers can start at all
@@ -139,6 +164,8 @@ class LocalExecutor:
                         while pending and len(inflight) < 2 * self.workers and not broken:
                             broken = not submit(pending.popleft())
                 if not inflight and not broken:
+                    if lost and not stopping:
+                        raise runs_lost(lost, "on the local worker processes")
                     return
                 done, _ = wait(inflight, timeout=POLL_INTERVAL, return_when=FIRST_COMPLETED)
                 for future in done:
@@ -147,8 +174,8 @@ class LocalExecutor:
                         outcome = future.result()
                     except BrokenProcessPool:
                         broken = True
-                        if task.run_id in isolated and healthy:  # alone: it is the cause
-                            yield RunOutcome(task.run_id, FAILED, WORKER_DIED)
+                        if task.run_id in isolated and healthy:  # alone: it, or the machine
+                            lost.append((task.run_id, WORKER_DIED))
                         else:
                             isolated.discard(task.run_id)
                             suspects.append(task)
@@ -166,7 +193,7 @@ class LocalExecutor:
                     pool.shutdown(wait=True, cancel_futures=True)
                     self.restarts += 1
                     if not healthy and self.restarts >= 3:
-                        raise ExecutorError(
+                        raise InfrastructureLost(
                             "the local worker processes die before they finish any run"
                         )
                     pool = self._pool(context, stop_event)
@@ -175,50 +202,31 @@ class LocalExecutor:
             pool.shutdown(wait=True, cancel_futures=True)
 
 
-# --- Dask ---------------------------------------------------------------------------------
+class ExecutorError(FcctlError):
+    """An executor cannot run the tasks."""
 
 
-class DaskExecutor:
-    """Runs on an existing Dask distributed cluster (`tcp://HOST:PORT` of its scheduler).
+class InfrastructureLost(ExecutorError):
+    """The machinery under the runs failed (a lost scheduler or worker, workers that cannot
+    start): not a result of any run. An executor raises it after yielding every run that did
+    finish; the runs it had not finished stay pending, for the same command to do later.
 
-    The workers need fcctl installed and the experiment's files (URDF, sensor design) at the
-    same paths; with `keep: runs` also the sweep directory (a shared file system). Results come
-    back to this process, which records them: with `keep: metrics` the workers write nothing.
+    Attributes:
+        run_ids: the runs it names as lost, when it was those runs' workers that went (the
+            others not yielded are pending too).
+        run: the results of the study so far, when fcctl's Python API raised it; else None.
     """
 
-    def __init__(self, address: str, *, timeout: float = 10.0) -> None:
-        self.address = address
-        self.timeout = timeout
-        self.description = f"the Dask cluster at {address}"
+    run: Any = None
 
-    def run(self, tasks: Sequence[RunTask], should_stop: StopCheck | None) -> Iterator[RunOutcome]:
-        from distributed import Client
-
-        try:
-            client = Client(self.address, timeout=self.timeout, set_as_default=False)
-        except Exception as exc:  # distributed raises several kinds (OSError, TimeoutError, ...)
-            raise ExecutorError(
-                f"cannot reach the Dask scheduler at {self.address}: {type(exc).__name__}: {exc}"
-            ) from None
-        try:
-            futures = {client.submit(execute, task, pure=False): task for task in tasks}
-            while futures:
-                if should_stop is not None and should_stop() is not None:
-                    client.cancel(list(futures))
-                    return
-                done = [future for future in futures if future.done()]
-                if not done:
-                    time.sleep(POLL_INTERVAL)
-                    continue
-                for future in done:
-                    task = futures.pop(future)
-                    try:
-                        yield future.result()
-                    except Exception as exc:  # KilledWorker: the run killed its workers
-                        yield RunOutcome(task.run_id, FAILED, f"{type(exc).__name__}: {exc}")
-        finally:
-            client.close()
+    def __init__(self, message: str, run_ids: Sequence[str] = ()) -> None:
+        super().__init__(message)
+        self.run_ids = tuple(run_ids)
 
 
-class ExecutorError(FcctlError):
-    """An executor cannot start (no scheduler at the address, ...)."""
+def runs_lost(lost: Sequence[tuple[str, str]], where: str) -> InfrastructureLost:
+    """The error for runs (run id, why) that their workers could not finish `where`."""
+    reasons = list(dict.fromkeys(why for _, why in lost))
+    why = reasons[0] + (f" (and {len(reasons) - 1} other reasons)" if len(reasons) > 1 else "")
+    count = f"{len(lost)} run{'s' * (len(lost) > 1)}"
+    return InfrastructureLost(f"{count} could not finish {where}: {why}", [r for r, _ in lost])

@@ -2,7 +2,9 @@
 
 Running the same sweep into the same directory again skips every run already recorded
 (complete or failed; failed ones again with `retry_failed`) and runs the rest: after Ctrl-C, a
-killed worker or a killed main process, nothing finished is lost and nothing is done twice.
+killed worker, a lost Dask scheduler or a killed main process, nothing finished is lost and
+nothing is done twice. Only what a run's simulation did is recorded: an infrastructure error
+(`InfrastructureLost`) leaves the runs it took pending and the sweep `interrupted`.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from fcctl.config import resolved_yaml
 from fcctl.errors import ConfigError
 from fcctl.files import remove_stale_temporaries, write_atomic
 from fcctl.status import COMPLETE, FAILED, INCOMPLETE, INTERRUPTED
-from fcctl.sweeps.executors import Executor, LocalExecutor
+from fcctl.sweeps.executors import Executor, InfrastructureLost, LocalExecutor
 from fcctl.sweeps.points import Run, Sweep, read_resolved
 from fcctl.sweeps.results import (
     BASE_FILE,
@@ -58,13 +60,20 @@ class SweepResult:
     ran: int  # recorded by this invocation
     complete: int
     failed: int
-    stopped_by: str | None
+    stopped_by: str | None  # the signal that stopped it
     tables: tuple[Path, ...]
     failures: tuple[tuple[int, str, str], ...]  # (index, run_id, error) of failed runs
+    lost: str | None = None  # the infrastructure error that stopped it (`InfrastructureLost`)
+    retried: int = 0  # runs recorded as failed before, run again (`retry_failed`)
 
     @property
     def pending(self) -> int:
         return self.total - self.complete - self.failed
+
+    @property
+    def interrupted_by(self) -> str | None:
+        """Why runs are pending: the signal or the infrastructure error; None when none are."""
+        return self.stopped_by or self.lost
 
 
 def run_sweep(
@@ -89,11 +98,32 @@ def run_sweep(
         overwrite: empty `out` first if it holds something else.
         retry_failed: run failed runs again.
 
+    Infrastructure errors are not results: when the executor loses its scheduler or workers
+    (`InfrastructureLost`), the runs it had not finished stay pending, the summary says
+    `interrupted` with the reason, and the result's `lost` says it.
+
     Raises:
         ConfigError: `out` is a file, holds something else, or holds a different sweep.
-        ExecutorError: the executor cannot start (no Dask scheduler at the address).
+        SchedulerUnreachable: no Dask scheduler answers at the address (before anything is
+            written).
     """
     executor = executor if executor is not None else LocalExecutor()
+    executor.connect()
+    try:
+        return _run_sweep(sweep, out, executor, should_stop, on_progress, overwrite, retry_failed)
+    finally:
+        executor.close()
+
+
+def _run_sweep(
+    sweep: Sweep,
+    out: Path,
+    executor: Executor,
+    should_stop: StopCheck | None,
+    on_progress: Callable[[SweepProgress], None] | None,
+    overwrite: bool,
+    retry_failed: bool,
+) -> SweepResult:
     _prepare(sweep, out, overwrite)
     records = read_records(out)
     by_id = {run.run_id: run for run in sweep.runs}
@@ -103,6 +133,7 @@ def run_sweep(
         if rid in by_id and (record["status"] == COMPLETE or not retry_failed)
     }
     todo = [run for run in sweep.runs if run.run_id not in finished]
+    retried = sum(1 for run in todo if run.run_id in records)
     keep_runs = sweep.spec.keep == "runs"
     tasks = [
         RunTask(
@@ -123,6 +154,8 @@ def run_sweep(
             on_progress(SweepProgress(len(sweep.runs), len(status), failed, skipped))
 
     progress()
+    lost: str | None = None
+    write_tables(out, sweep)  # `incomplete` while it runs: a sweep killed hard stays so
     try:
         for outcome in executor.run(tasks, should_stop):
             if outcome.status == INTERRUPTED:
@@ -132,8 +165,10 @@ def run_sweep(
             status[run.run_id] = outcome.status
             ran += 1
             progress()
-    finally:
-        tables = write_tables(out, sweep)
+    except InfrastructureLost as exc:
+        lost = str(exc)  # what finished is recorded; the rest is pending
+    stopped_by = should_stop() if should_stop is not None else None
+    tables = write_tables(out, sweep, stopped_by or lost or "")
     complete = sum(1 for s in status.values() if s == COMPLETE)
     failed_ids = {rid for rid, s in status.items() if s == FAILED}
     records = read_records(out)
@@ -142,9 +177,18 @@ def run_sweep(
         for run in sweep.runs
         if run.run_id in failed_ids
     )
-    stopped_by = should_stop() if should_stop is not None else None
     return SweepResult(
-        out, len(sweep.runs), skipped, ran, complete, len(failed_ids), stopped_by, tables, failures
+        out,
+        len(sweep.runs),
+        skipped,
+        ran,
+        complete,
+        len(failed_ids),
+        stopped_by,
+        tables,
+        failures,
+        lost,
+        retried,
     )
 
 
@@ -206,8 +250,13 @@ def _differences(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
     return [key for key in keys if old.get(key) != new.get(key)]
 
 
-def write_tables(out: Path, sweep: Sweep) -> tuple[Path, ...]:
-    """Rebuild results.csv, results.parquet and summary.json from the run records."""
+def write_tables(out: Path, sweep: Sweep, interrupted_by: str | None = None) -> tuple[Path, ...]:
+    """Rebuild results.csv, results.parquet and summary.json from the run records.
+
+    The summary's status: `complete` when every run is recorded; else `interrupted` with
+    `interrupted_by` (why this invocation ended early: a signal or an infrastructure error,
+    "" when that is unknown) or, without it (while the sweep runs), `incomplete`.
+    """
     records = read_records(out)
     ids = {run.run_id for run in sweep.runs}
     mine = [r for rid, r in records.items() if rid in ids]
@@ -224,7 +273,13 @@ def write_tables(out: Path, sweep: Sweep) -> tuple[Path, ...]:
         "complete": complete,
         "failed": failed,
         "pending": len(sweep.runs) - complete - failed,
-        "status": COMPLETE if complete + failed == len(sweep.runs) else INCOMPLETE,
+        "status": COMPLETE
+        if complete + failed == len(sweep.runs)
+        else INCOMPLETE
+        if interrupted_by is None
+        else INTERRUPTED,
     }
+    if summary["status"] == INTERRUPTED:
+        summary["interrupted_by"] = interrupted_by or None
     write_atomic(out / SUMMARY_FILE, json.dumps(summary, indent=2) + "\n")
     return out / CSV_FILE, out / PARQUET_FILE

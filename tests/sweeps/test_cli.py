@@ -94,9 +94,13 @@ def test_ctrl_c_stops_cleanly_and_the_same_command_finishes(
     first.send_signal(signal.SIGINT)
     stdout, stderr = first.communicate(timeout=60)
     assert first.returncode == 1, (stdout, stderr)
-    assert "sweep interrupted by SIGINT: run the same command again to do the" in stderr
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] == "incomplete" and summary["pending"] > 0
+    assert summary["status"] == "interrupted" and summary["pending"] > 0
+    assert summary["interrupted_by"] == "SIGINT"
+    assert stderr.splitlines()[-1] == (
+        f"sweep interrupted by SIGINT; {summary['pending']} of 24 runs pending; "
+        "run the same command again to finish them"
+    )
     second = _sweep(str(spec), "--out", str(out), "--workers", "1", cwd=tmp_path)
     stdout, stderr = second.communicate(timeout=120)
     assert second.returncode == 0, stderr

@@ -213,7 +213,7 @@ def test_stopping_keeps_what_finished_and_the_tables(sweep: Sweep, tmp_path: Pat
     assert 3 <= result.complete < 8 and result.pending == 8 - result.complete
     with open(out / "results.csv", encoding="utf-8") as stream:
         assert len(list(csv.DictReader(stream))) == result.complete
-    assert json.loads((out / "summary.json").read_text())["status"] == "incomplete"
+    assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
     again = run_sweep(sweep, out, executor=InProcessExecutor())
     assert (again.skipped, again.complete) == (result.complete, 8)
 

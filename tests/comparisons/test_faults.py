@@ -1,0 +1,132 @@
+"""fcctl compare under faults: a worker process that dies is not a failed run; a comparison
+interrupted or killed hard keeps what finished, and the same command runs only the rest."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+
+from fcctl.comparisons import load_comparison, run_comparison
+from fcctl.errors import ConfigError
+
+REPO = Path(__file__).resolve().parents[2]
+CONFIGS = REPO / "configs"
+# 2 variants at 3 axis values: 6 runs of about 0.2 s.
+SPEC = f"""name: faults
+base: {CONFIGS / "section2" / "pressing.yaml"}
+overrides: {{task.duration: 1.5}}
+variants:
+  - name: predictive
+  - name: direct
+    config: {CONFIGS / "section2" / "direct.yaml"}
+axis: {{path: interface.period, values: [0.005, 0.01, 0.02], scale: 1000, unit: ms}}
+metrics: [peak_normal_force_N, force_error_rms_contact_N]
+keep: metrics
+"""
+
+
+def _statuses(out: Path) -> list[str]:
+    summary = json.loads((out / "summary.json").read_text())
+    return [r["status"] for r in summary["results"]]
+
+
+def test_a_worker_process_that_keeps_dying_leaves_its_runs_pending_not_failed(
+    tmp_path: Path,
+) -> None:
+    (tmp_path / "spec.yaml").write_text(SPEC)
+    comparison = load_comparison(tmp_path / "spec.yaml")
+    out = tmp_path / "out"
+    finished: list[str] = []
+    stop = threading.Event()
+
+    def kill_every_worker() -> None:  # after the first run, every worker process, again
+        while not stop.is_set():
+            if finished:
+                for child in psutil.Process().children():
+                    if "resource_tracker" not in " ".join(child.cmdline()):
+                        child.kill()
+            time.sleep(0.02)
+
+    killer = threading.Thread(target=kill_every_worker, daemon=True)
+    killer.start()
+    try:
+        result = run_comparison(
+            comparison, out, workers=2, on_run=lambda run, outcome: finished.append(run.run_id)
+        )
+    finally:
+        stop.set()
+        killer.join(timeout=10)
+    assert result.lost is not None and "also when it ran alone" in result.lost
+    assert result.failed == 0 and 1 <= len(finished) < 6
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["interrupted_by"] == result.lost
+    statuses = _statuses(out)
+    assert sorted(set(statuses)) == ["complete", "pending"], statuses
+    assert result.pending == statuses.count("pending")
+    done = {r["run_id"]: r for r in summary["results"] if r["status"] == "complete"}
+
+    ran: list[str] = []
+    again = run_comparison(
+        comparison, out, workers=2, on_run=lambda run, outcome: ran.append(run.run_id)
+    )
+    assert sorted(ran) == sorted(r.run_id for r in comparison.runs if r.run_id not in done)
+    assert again.skipped == len(done) and again.lost is None
+    final = json.loads((out / "summary.json").read_text())
+    assert final["status"] == "complete" and _statuses(out) == ["complete"] * 6
+    for entry in final["results"]:  # the runs of the first invocation kept their numbers
+        if entry["run_id"] in done:
+            assert entry["metrics"] == done[entry["run_id"]]["metrics"]
+
+
+def test_a_comparison_killed_hard_says_running_and_the_same_command_finishes_it(
+    tmp_path: Path,
+) -> None:
+    (tmp_path / "spec.yaml").write_text(SPEC)
+    out = tmp_path / "out"
+    argv = [sys.executable, "-m", "fcctl", "compare", "spec.yaml", "--out", "out"]
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    first = subprocess.Popen(
+        [*argv, "--workers", "1"],
+        cwd=tmp_path,
+        env=env,
+        text=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and first.poll() is None:
+        if (out / "summary.json").is_file() and "complete" in _statuses(out):
+            break
+        time.sleep(0.01)
+    first.send_signal(signal.SIGKILL)
+    first.communicate(timeout=30)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "running"  # killed hard: it never looks finished
+    kept = [r for r in summary["results"] if r["status"] == "complete"]
+    assert 1 <= len(kept) < 6
+
+    second = subprocess.run(
+        [*argv, "--workers", "1"],
+        cwd=tmp_path,
+        env=env,
+        text=True,
+        capture_output=True,
+        timeout=120,
+    )
+    assert second.returncode == 0, second.stderr
+    assert f"{len(kept)} of 6 runs were already recorded" in second.stdout
+    assert second.stderr.count(": complete") == 6 - len(kept)  # a line per run it ran
+    assert _statuses(out) == ["complete"] * 6
+
+    (tmp_path / "other.yaml").write_text(SPEC.replace("0.02]", "0.03]"))
+    with pytest.raises(ConfigError, match=r"holds a different comparison \(it differs in the spec"):
+        run_comparison(load_comparison(tmp_path / "other.yaml"), out, workers=1)
