@@ -42,6 +42,7 @@ from fcctl.sweeps.points import (
     run_id,
 )
 from fcctl.sweeps.results import write_csv
+from fcctl.sweeps.spec import MAX_RUNS_CEILING
 from fcctl.sweeps.worker import RunOutcome, RunTask, StopCheck
 
 SPEC_FILE = "compare.yaml"
@@ -105,6 +106,14 @@ def load_comparison(path: str | Path | YamlDocument, overrides: tuple[str, ...] 
     if problems:
         raise ConfigError(problems)
 
+    if spec.run_count() > spec.max_runs:
+        many = spec.axis is not None and len(spec.axis.values) > len(spec.variants)
+        location, dotted = doc.locate(("axis", "values") if many else ("variants",), at_key=True)
+        message = (
+            f"{spec.run_count()} runs (variants × axis values) are more than max_runs "
+            f"({spec.max_runs}); raise max_runs (up to {MAX_RUNS_CEILING}) if that is meant"
+        )
+        raise ConfigError([Problem(location, dotted, message)])
     base = config_file(doc, spec.base, ("base",))
     fixed, located = located_overrides(doc, spec.overrides, ("overrides",))
     values = spec.axis.values if spec.axis is not None else [None]

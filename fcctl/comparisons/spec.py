@@ -22,12 +22,20 @@ metric and axis value. YAML, validated like every fcctl input (located errors).
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
 from fcctl.schema import Model
-from fcctl.sweeps.spec import DottedPath, MetricNames, require_not_fixed, require_unique
+from fcctl.sweeps.spec import (
+    MAX_RUNS,
+    DottedPath,
+    FiniteValue,
+    MaxRuns,
+    MetricNames,
+    require_not_fixed,
+    require_unique,
+)
 
 #: The signals a time-series figure can show, one panel each (fcctl.plots.time_series.SIGNALS).
 Signal = Literal["normal_force", "pose_error", "modification", "tracking", "interface"]
@@ -39,7 +47,7 @@ class VariantSpec(Model):
     name: Annotated[str, Field(min_length=1, max_length=80)]
     label: str | None = Field(None, description="legend text; default: the name")
     config: str | None = Field(None, description="experiment config (relative to the spec)")
-    overrides: dict[DottedPath, Any] = Field(default_factory=dict)
+    overrides: dict[DottedPath, FiniteValue] = Field(default_factory=dict)
 
     @property
     def title(self) -> str:
@@ -51,7 +59,7 @@ class AxisSpec(Model):
 
     path: DottedPath
     label: str | None = Field(None, description="axis title in tables and figures")
-    values: Annotated[list[Any], Field(min_length=1)]
+    values: Annotated[list[FiniteValue], Field(min_length=1)]
     scale: Annotated[float, Field(gt=0.0, allow_inf_nan=False)] = Field(
         1.0, description="shown values = value × scale (e.g. 1000 for ms)"
     )
@@ -80,7 +88,7 @@ class FiguresSpec(Model):
         default_factory=lambda: list[Signal](["normal_force"]),
         description="panels over time, one line per variant (needs keep: runs)",
     )
-    time_series_at: Any | None = Field(
+    time_series_at: FiniteValue | None = Field(
         None, description="axis value of the time series; default: the first value"
     )
     time_series_variants: list[str] | None = Field(
@@ -102,13 +110,18 @@ class CompareSpec(Model):
     base: str | None = Field(
         None, description="default config of the variants (relative to the spec); null: shipped"
     )
-    overrides: dict[DottedPath, Any] = Field(default_factory=dict)
+    overrides: dict[DottedPath, FiniteValue] = Field(default_factory=dict)
     variants: Annotated[list[VariantSpec], Field(min_length=1)]
     axis: AxisSpec | None = None
     metrics: MetricNames
     contrasts: list[ContrastSpec] = Field(default_factory=list)
     keep: Literal["metrics", "runs"] = "runs"
     figures: FiguresSpec = FiguresSpec()
+    max_runs: MaxRuns = MAX_RUNS
+
+    def run_count(self) -> int:
+        """Variants × axis values: how many runs the comparison has."""
+        return len(self.variants) * (len(self.axis.values) if self.axis is not None else 1)
 
     @model_validator(mode="after")
     def _consistent(self) -> CompareSpec:

@@ -13,6 +13,7 @@ import hashlib
 import io
 import itertools
 import json
+import math
 import typing
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -35,7 +36,7 @@ from fcctl.schema.loader import (
     validate,
 )
 from fcctl.schema.shipped import find_file
-from fcctl.sweeps.spec import SweepSpec
+from fcctl.sweeps.spec import MAX_RUNS_CEILING, SweepSpec, counted
 
 #: At most this many distinct problems are reported from the runs' validation.
 MAX_PROBLEMS = 20
@@ -141,6 +142,9 @@ def _load_sweep(path: str | Path | YamlDocument, overrides: Sequence[str]) -> Sw
     if path_problems:
         raise ConfigError(path_problems)
 
+    too_many = run_count_problem(doc, spec)
+    if too_many is not None:
+        raise ConfigError([too_many])
     axes = [[plain(v) for v in axis.points()] for axis in spec.axes]
     for i, axis_values in enumerate(axes):
         texts = [flow(v) for v in axis_values]
@@ -197,6 +201,27 @@ def _load_sweep(path: str | Path | YamlDocument, overrides: Sequence[str]) -> Sw
     resolved["seeds"] = seeds
     resolved["stages"] = stages
     return Sweep(spec, doc.source, base_path, base, tuple(all_fixed), tuple(runs), resolved)
+
+
+def run_count_problem(doc: YamlDocument, spec: SweepSpec) -> Problem | None:
+    """A problem if the spec makes more runs than its `max_runs`, located at what makes most
+    of them (the axes, the seeds or the stages); counted before any run is made."""
+    counts = spec.run_counts()
+    total = math.prod(counts.values())
+    if total <= spec.max_runs:
+        return None
+    largest = max(counts, key=lambda key: counts[key])
+    location, dotted = doc.locate((largest,), at_key=True)
+    made_of = " × ".join(
+        counted(counts[key], what)
+        for key, what in (("axes", "point"), ("seeds", "seed"), ("stages", "stage"))
+    )
+    return Problem(
+        location,
+        dotted,
+        f"{total} runs ({made_of}) are more than max_runs ({spec.max_runs}); raise max_runs "
+        f"(up to {MAX_RUNS_CEILING}) if the study is meant to be this large, or split it",
+    )
 
 
 def config_path_problem(path: str) -> str | None:

@@ -26,7 +26,7 @@ from collections.abc import Iterable, Mapping
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import Field, field_validator, model_validator
+from pydantic import AfterValidator, Field, field_validator, model_validator
 
 from fcctl.config.models import Stage
 from fcctl.schema import Model
@@ -39,6 +39,46 @@ DottedPath = Annotated[
     ),
 ]
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+
+
+def _not_finite(value: Any) -> float | None:
+    """The first NaN or infinity in a YAML value (in its lists and mappings too), or None."""
+    if isinstance(value, float):
+        return None if math.isfinite(value) else value
+    items = value.values() if isinstance(value, dict) else value if isinstance(value, list) else ()
+    return next((bad for item in items if (bad := _not_finite(item)) is not None), None)
+
+
+def _finite(value: Any) -> Any:
+    """A config value of a study (any YAML value), refused if a number in it is NaN or
+    infinite: no run can take it, and the tables and ids are JSON."""
+    bad = _not_finite(value)
+    if bad is not None:
+        inside = f" (it holds {bad})" if isinstance(value, list | dict) else ""
+        raise ValueError(
+            f"NaN and infinity are not values a run can take; give a finite number{inside}"
+        )
+    return value
+
+
+#: A value a study sets a config path to: any YAML value without NaN or infinity in it.
+FiniteValue = Annotated[Any, AfterValidator(_finite)]
+
+#: Default of `max_runs`: a study this large is a mistake more often than a plan (a seed
+#: count or a grid one digit too long), and each run is validated before any runs.
+MAX_RUNS = 10_000
+#: The ceiling of `max_runs`: every run's config is held in memory from validation on.
+MAX_RUNS_CEILING = 1_000_000
+#: `max_runs` of a study: how many runs it may have; its own ceiling keeps memory bounded.
+MaxRuns = Annotated[
+    int,
+    Field(
+        ge=1,
+        le=MAX_RUNS_CEILING,
+        description=f"most runs the study may have (default {MAX_RUNS}); raise it for a larger "
+        "study",
+    ),
+]
 #: The metrics a study collects (names of `fcctl.sweeps.points.available_metrics`).
 MetricNames = Annotated[list[str], Field(min_length=1)]
 
@@ -92,12 +132,18 @@ class RangeSpec(Model):
                 raise ValueError("more than 100000 values; use a larger step")
         return self
 
+    def count(self) -> int:
+        """How many values the range has."""
+        if self.num is not None:
+            return self.num
+        assert self.step is not None
+        return math.floor((self.stop - self.start) / self.step * (1 + 1e-12) + 1e-9) + 1
+
     def values(self) -> list[float | int]:
         if self.num is not None:
             return [_clean(v) for v in np.linspace(self.start, self.stop, self.num)]
         assert self.step is not None
-        count = math.floor((self.stop - self.start) / self.step * (1 + 1e-12) + 1e-9) + 1
-        values = [_clean(self.start + k * self.step) for k in range(count)]
+        values = [_clean(self.start + k * self.step) for k in range(self.count())]
         if all(float(x).is_integer() for x in (self.start, self.step)):
             return [int(v) for v in values]  # integer fields (substeps, cycles) stay integers
         return list(values)
@@ -134,7 +180,7 @@ class AxisSpec(Model):
 
     path: DottedPath
     label: str | None = Field(None, description="axis title in plots; default: the path")
-    values: Annotated[list[Any], Field(min_length=1)] | None = None
+    values: Annotated[list[FiniteValue], Field(min_length=1)] | None = None
     range: RangeSpec | None = None
     random: RandomSpec | None = None
 
@@ -154,6 +200,15 @@ class AxisSpec(Model):
             got = ", ".join(given) if given else "none"
             raise ValueError(f"give exactly one of values, range or random (got {got})")
         return self
+
+    def count(self) -> int:
+        """How many values the axis has (without making them)."""
+        if self.values is not None:
+            return len(self.values)
+        if self.range is not None:
+            return self.range.count()
+        assert self.random is not None
+        return self.random.count
 
     def points(self) -> list[Any]:
         """The axis values, in order."""
@@ -177,7 +232,7 @@ class SweepSpec(Model):
     base: str | None = Field(
         None, description="experiment config, relative to the spec; null: the shipped default"
     )
-    overrides: dict[DottedPath, Any] = Field(
+    overrides: dict[DottedPath, FiniteValue] = Field(
         default_factory=dict, description="fixed for every run: dotted path → value"
     )
     stages: Annotated[list[Stage], Field(min_length=1)] | None = Field(
@@ -196,6 +251,15 @@ class SweepSpec(Model):
     keep: Literal["metrics", "runs"] = Field(
         "metrics", description="metrics: the table only; runs: also a run directory per run"
     )
+    max_runs: MaxRuns = MAX_RUNS
+
+    def run_counts(self) -> dict[str, int]:
+        """How many points the axes make, seeds and stages per point (the runs are their
+        product), without making any; seeds and stages of None count 1 (the config's)."""
+        sizes = [axis.count() for axis in self.axes]
+        points = math.prod(sizes) if self.combine == "grid" else min(sizes, default=1)
+        seeds = self.seeds if isinstance(self.seeds, int) else len(self.seeds or [0])
+        return {"axes": points, "seeds": seeds, "stages": len(self.stages or ["config"])}
 
     @field_validator("stages", mode="before")
     @classmethod
@@ -213,10 +277,15 @@ class SweepSpec(Model):
         require_unique((a.path for a in self.axes), "axis path")
         for axis in self.axes:
             require_not_fixed(axis.path, self.overrides)
-        if self.combine == "zip" and len({len(a.points()) for a in self.axes}) > 1:
-            sizes = ", ".join(f"{a.path}: {len(a.points())}" for a in self.axes)
+        if self.combine == "zip" and len({a.count() for a in self.axes}) > 1:
+            sizes = ", ".join(f"{a.path}: {a.count()}" for a in self.axes)
             raise ValueError(f"zip needs axes of equal length ({sizes})")
         require_unique(self.metrics, "metric")
         require_unique(self.stages or (), "stage")
         require_unique(self.seeds if isinstance(self.seeds, list) else (), "seed")
         return self
+
+
+def counted(count: int, what: str) -> str:
+    """`1 point`, `3 points`."""
+    return f"{count} {what}{'s' * (count != 1)}"

@@ -8,15 +8,14 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
-import psutil
 import pytest
 
 from fcctl.comparisons import load_comparison, run_comparison
 from fcctl.errors import ConfigError
+from tests.sweeps.cluster import killing_local_workers
 
 REPO = Path(__file__).resolve().parents[2]
 CONFIGS = REPO / "configs"
@@ -46,25 +45,10 @@ def test_a_worker_process_that_keeps_dying_leaves_its_runs_pending_not_failed(
     comparison = load_comparison(tmp_path / "spec.yaml")
     out = tmp_path / "out"
     finished: list[str] = []
-    stop = threading.Event()
-
-    def kill_every_worker() -> None:  # after the first run, every worker process, again
-        while not stop.is_set():
-            if finished:
-                for child in psutil.Process().children():
-                    if "resource_tracker" not in " ".join(child.cmdline()):
-                        child.kill()
-            time.sleep(0.02)
-
-    killer = threading.Thread(target=kill_every_worker, daemon=True)
-    killer.start()
-    try:
+    with killing_local_workers(lambda: bool(finished)):  # after the first run
         result = run_comparison(
             comparison, out, workers=2, on_run=lambda run, outcome: finished.append(run.run_id)
         )
-    finally:
-        stop.set()
-        killer.join(timeout=10)
     assert result.lost is not None and "also when it ran alone" in result.lost
     assert result.failed == 0 and 1 <= len(finished) < 6
     summary = json.loads((out / "summary.json").read_text())

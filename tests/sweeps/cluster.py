@@ -7,13 +7,15 @@ bounded.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -123,10 +125,9 @@ class Cluster:
         for process in [*self.workers, self.scheduler]:
             if process is None:
                 continue
-            try:  # the group outlives its leader while a nanny's worker process lives
+            # the group outlives its leader while a nanny's worker process lives
+            with contextlib.suppress(ProcessLookupError):
                 os.killpg(process.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
             process.wait(timeout=10)
 
 
@@ -146,3 +147,27 @@ def cluster(
         yield running
     finally:
         running.stop()
+
+
+@contextmanager
+def killing_local_workers(when: Callable[[], bool]) -> Iterator[None]:
+    """Kill every worker process of this process (not the resource tracker), again and again
+    once `when()` is true, until the block ends: a machine that keeps killing them."""
+    stop = threading.Event()
+
+    def kill() -> None:
+        while not stop.is_set():
+            if when():
+                for child in psutil.Process().children():
+                    with contextlib.suppress(psutil.Error):  # gone (or a zombie) already
+                        if "resource_tracker" not in " ".join(child.cmdline()):
+                            child.kill()
+            time.sleep(0.02)
+
+    thread = threading.Thread(target=kill, daemon=True, name="worker-killer")
+    thread.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        thread.join(timeout=10)

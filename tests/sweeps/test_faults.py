@@ -15,17 +15,15 @@ import re
 import socket
 import subprocess
 import sys
-import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
 
-import psutil
 import pytest
 
 from fcctl.sweeps import DaskExecutor, LocalExecutor, load_sweep, read_records, run_sweep
 
-from .cluster import REPO, cluster, free_port
+from .cluster import REPO, cluster, free_port, killing_local_workers
 from .conftest import METRICS
 
 Write = Callable[[str], Path]
@@ -169,35 +167,13 @@ def test_a_scheduler_without_workers_is_given_up_on_after_the_worker_timeout(
     assert summary["status"] == "interrupted" and summary["interrupted_by"] == result.lost
 
 
-def _kill_workers_after(out: Path, records: int, stop: threading.Event) -> threading.Thread:
-    """Kill every local worker process of this process, again and again, once `records` runs
-    are recorded under `out`, until `stop` is set."""
-
-    def kill() -> None:
-        while not stop.is_set():
-            if len(list((out / "points").glob("*.json"))) >= records if out.exists() else False:
-                for child in psutil.Process().children():
-                    if "resource_tracker" not in " ".join(child.cmdline()):
-                        child.kill()
-            time.sleep(0.02)
-
-    thread = threading.Thread(target=kill, daemon=True)
-    thread.start()
-    return thread
-
-
 def test_runs_whose_local_worker_dies_even_alone_stay_pending(
     write_spec: Write, tmp_path: Path
 ) -> None:
     sweep = load_sweep(write_spec(SPEC.replace("num: 16", "num: 2")))  # 4 runs
     out = tmp_path / "out"
-    stop = threading.Event()
-    killer = _kill_workers_after(out, 1, stop)
-    try:
+    with killing_local_workers(lambda: bool(read_records(out))):  # after the first record
         result = run_sweep(sweep, out, executor=LocalExecutor(1))
-    finally:
-        stop.set()
-        killer.join(timeout=10)
     assert result.lost is not None and "also when it ran alone" in result.lost, result
     assert result.failed == 0 and result.complete >= 1 and result.pending == 4 - result.complete
     assert all(r["status"] == "complete" for r in read_records(out).values())
