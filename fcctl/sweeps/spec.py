@@ -17,6 +17,9 @@ A spec is YAML, loaded with fcctl's located loader and validated by the pydantic
     seeds: 3                               # or [1, 5, 9]: sets the experiment `seed`
     metrics: [desired_beta_drift_mrad, desired_x_drift_mm]
     keep: metrics                          # or runs: a full run directory per run
+    max_runs: 10000                        # the most runs it may have (counted before any)
+
+Every value a spec sets must be finite (no NaN or infinity, in lists neither).
 """
 
 from __future__ import annotations

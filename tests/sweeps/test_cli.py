@@ -68,6 +68,8 @@ def test_a_sweep_killed_hard_redoes_only_the_unfinished_runs(
     assert all(json.loads(p.read_text())["run_id"] == p.stem for p in records)
     before = {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in records}
     assert 3 <= len(before) < 24, len(before)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "incomplete"  # written as it started: never looks finished
 
     second = _sweep(str(spec), "--out", str(out), "--workers", "2", cwd=tmp_path)
     stdout, stderr = second.communicate(timeout=120)
