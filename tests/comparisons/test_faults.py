@@ -17,20 +17,13 @@ from fcctl.comparisons import load_comparison, run_comparison
 from fcctl.errors import ConfigError
 from tests.sweeps.cluster import killing_local_workers
 
+from .test_compare import SPEC as SMALL
+
 REPO = Path(__file__).resolve().parents[2]
-CONFIGS = REPO / "configs"
-# 2 variants at 3 axis values: 6 runs of about 0.2 s.
-SPEC = f"""name: faults
-base: {CONFIGS / "section2" / "pressing.yaml"}
-overrides: {{task.duration: 1.5}}
-variants:
-  - name: predictive
-  - name: direct
-    config: {CONFIGS / "section2" / "direct.yaml"}
-axis: {{path: interface.period, values: [0.005, 0.01, 0.02], scale: 1000, unit: ms}}
-metrics: [peak_normal_force_N, force_error_rms_contact_N]
-keep: metrics
-"""
+# The small comparison of test_compare at 3 axis values: 6 runs of about 0.2 s, no logs.
+SPEC = SMALL.replace("values: [0.005, 0.01]", "values: [0.005, 0.01, 0.02]").replace(
+    "keep: runs", "keep: metrics"
+)
 
 
 def _statuses(out: Path) -> list[str]:

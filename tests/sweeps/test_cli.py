@@ -5,15 +5,12 @@ from __future__ import annotations
 import csv
 import json
 import signal
-import subprocess
-import sys
-import time
 from collections.abc import Callable
 from pathlib import Path
 
 import psutil
 
-from .conftest import METRICS
+from .conftest import METRICS, sweep_process, wait_for_records
 
 Write = Callable[[str], Path]
 
@@ -30,32 +27,13 @@ metrics: {METRICS}
 """
 
 
-def _sweep(*args: str, cwd: Path) -> subprocess.Popen[str]:
-    return subprocess.Popen(
-        [sys.executable, "-m", "fcctl", "sweep", *args],
-        cwd=cwd,
-        text=True,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-    )
-
-
-def _wait_for_records(points: Path, count: int, process: subprocess.Popen[str]) -> None:
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and process.poll() is None:
-        if points.is_dir() and len(list(points.glob("*.json"))) >= count:
-            return
-        time.sleep(0.005)
-    raise AssertionError(f"fewer than {count} runs were recorded: {process.communicate()}")
-
-
 def test_a_sweep_killed_hard_redoes_only_the_unfinished_runs(
     write_spec: Write, tmp_path: Path
 ) -> None:
     spec = write_spec(SPEC)
     out = tmp_path / "out"
-    first = _sweep(str(spec), "--out", str(out), "--workers", "2", cwd=tmp_path)
-    _wait_for_records(out / "points", 3, first)
+    first = sweep_process(str(spec), "--out", str(out), "--workers", "2", cwd=tmp_path)
+    wait_for_records(out / "points", 3, first)
     workers = psutil.Process(first.pid).children(recursive=True)
     first.send_signal(signal.SIGKILL)
     first.communicate()
@@ -71,7 +49,7 @@ def test_a_sweep_killed_hard_redoes_only_the_unfinished_runs(
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "incomplete"  # written as it started: never looks finished
 
-    second = _sweep(str(spec), "--out", str(out), "--workers", "2", cwd=tmp_path)
+    second = sweep_process(str(spec), "--out", str(out), "--workers", "2", cwd=tmp_path)
     stdout, stderr = second.communicate(timeout=120)
     assert second.returncode == 0, stderr
     assert f"{len(before)} of 24 runs were already recorded" in stdout
@@ -91,8 +69,8 @@ def test_ctrl_c_stops_cleanly_and_the_same_command_finishes(
 ) -> None:
     spec = write_spec(SPEC)
     out = tmp_path / "out"
-    first = _sweep(str(spec), "--out", str(out), "--workers", "2", cwd=tmp_path)
-    _wait_for_records(out / "points", 2, first)
+    first = sweep_process(str(spec), "--out", str(out), "--workers", "2", cwd=tmp_path)
+    wait_for_records(out / "points", 2, first)
     first.send_signal(signal.SIGINT)
     stdout, stderr = first.communicate(timeout=60)
     assert first.returncode == 1, (stdout, stderr)
@@ -103,7 +81,7 @@ def test_ctrl_c_stops_cleanly_and_the_same_command_finishes(
         f"sweep interrupted by SIGINT; {summary['pending']} of 24 runs pending; "
         "run the same command again to finish them"
     )
-    second = _sweep(str(spec), "--out", str(out), "--workers", "1", cwd=tmp_path)
+    second = sweep_process(str(spec), "--out", str(out), "--workers", "1", cwd=tmp_path)
     stdout, stderr = second.communicate(timeout=120)
     assert second.returncode == 0, stderr
     assert f"{summary['complete']} of 24 runs were already recorded" in stdout
@@ -112,7 +90,7 @@ def test_ctrl_c_stops_cleanly_and_the_same_command_finishes(
 
 def test_bad_spec_is_exit_2_with_its_location(write_spec: Write, tmp_path: Path) -> None:
     spec = write_spec(SPEC.replace("contact.friction.coefficient", "contact.friction.coef"))
-    process = _sweep(str(spec), "--out", str(tmp_path / "out"), cwd=tmp_path)
+    process = sweep_process(str(spec), "--out", str(tmp_path / "out"), cwd=tmp_path)
     _, stderr = process.communicate(timeout=60)
     assert process.returncode == 2
     assert f"error: {spec}:5:11: contact.friction.coef: unknown key 'coef'" in stderr

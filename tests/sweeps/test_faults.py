@@ -10,11 +10,9 @@ Everything here is real: a `distributed` scheduler and workers as processes on 1
 from __future__ import annotations
 
 import json
-import os
 import re
 import socket
 import subprocess
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -23,42 +21,19 @@ import pytest
 
 from fcctl.sweeps import DaskExecutor, LocalExecutor, load_sweep, read_records, run_sweep
 
-from .cluster import REPO, cluster, free_port, killing_local_workers
-from .conftest import METRICS
+from .cluster import cluster, free_port, killing_local_workers
+from .conftest import sweep_process, wait_for_records
+from .test_cli import SPEC as KILL_SPEC
 
 Write = Callable[[str], Path]
 
-# 32 runs of 2 s (about 0.1 s each on one Dask worker): caught part-way after a few records.
-SPEC = f"""name: faults
-base: BASE
-overrides: {{task.duration: 2.0}}
-axes:
-  - path: contact.friction.coefficient
-    range: {{start: 0.02, stop: 0.3, num: 16}}
-seeds: 2
-metrics: {METRICS}
-"""
+# The kill test's sweep with 32 runs of 2 s (about 0.1 s each on one Dask worker): caught
+# part-way after a few records.
+SPEC = KILL_SPEC.replace("task.duration: 6.0", "task.duration: 2.0").replace("num: 12", "num: 16")
 
 
 def _sweep(spec: Path, out: Path, *args: str) -> subprocess.Popen[str]:
-    return subprocess.Popen(
-        [sys.executable, "-m", "fcctl", "sweep", str(spec), "--out", str(out), *args],
-        cwd=out.parent,
-        env={**os.environ, "PYTHONPATH": str(REPO)},
-        text=True,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        stdin=subprocess.DEVNULL,
-    )
-
-
-def _wait_for_records(points: Path, count: int, process: subprocess.Popen[str]) -> None:
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and process.poll() is None:
-        if points.is_dir() and len(list(points.glob("*.json"))) >= count:
-            return
-        time.sleep(0.01)
-    raise AssertionError(f"fewer than {count} runs were recorded: {process.communicate()}")
+    return sweep_process(str(spec), "--out", str(out), *args, cwd=out.parent)
 
 
 def _snapshot(out: Path) -> dict[str, tuple[bytes, int]]:
@@ -86,8 +61,12 @@ def _check_interrupted(out: Path, stderr: str, reason: str) -> int:
     return pending
 
 
-def _check_finished(out: Path, before: dict[str, tuple[bytes, int]], stdout: str) -> None:
-    """The second invocation did exactly the pending runs and left the others alone."""
+def _finish(spec: Path, out: Path, address: str, before: dict[str, tuple[bytes, int]]) -> None:
+    """The same command, on the cluster at `address`, does exactly the pending runs and
+    leaves the others alone."""
+    again = _sweep(spec, out, "--scheduler", address)
+    stdout, stderr = again.communicate(timeout=60)
+    assert again.returncode == 0, (stdout, stderr)
     assert f"{len(before)} of 32 runs were already recorded" in stdout
     assert f"ran {32 - len(before)}: 32 complete, 0 failed, 0 pending of 32" in stdout
     after = _snapshot(out)
@@ -105,7 +84,7 @@ def test_a_lost_scheduler_leaves_its_runs_pending_and_the_same_command_finishes_
     out = tmp_path / "out"
     with cluster(tmp_path / "first") as first:
         sweep = _sweep(spec, out, "--scheduler", first.address)
-        _wait_for_records(out / "points", 3, sweep)
+        wait_for_records(out / "points", 3, sweep)
         first.kill_scheduler()
         stdout, stderr = sweep.communicate(timeout=30)
     assert sweep.returncode == 1, (stdout, stderr)
@@ -115,10 +94,7 @@ def test_a_lost_scheduler_leaves_its_runs_pending_and_the_same_command_finishes_
     before = _snapshot(out)
 
     with cluster(tmp_path / "second") as second:  # a new cluster, at another address
-        again = _sweep(spec, out, "--scheduler", second.address)
-        stdout, stderr = again.communicate(timeout=60)
-    assert again.returncode == 0, (stdout, stderr)
-    _check_finished(out, before, stdout)
+        _finish(spec, out, second.address, before)
 
 
 def test_a_dask_worker_killed_mid_run_leaves_that_run_pending_not_failed(
@@ -131,7 +107,7 @@ def test_a_dask_worker_killed_mid_run_leaves_that_run_pending_not_failed(
     out = tmp_path / "out"
     with cluster(tmp_path / "logs", env=env) as running:
         sweep = _sweep(spec, out, "--scheduler", running.address)
-        _wait_for_records(out / "points", 3, sweep)
+        wait_for_records(out / "points", 3, sweep)
         (process,) = running.worker_processes(running.workers[0])
         process.kill()  # the nanny starts a new worker process, which does the other runs
         at_kill = len(list((out / "points").glob("*.json")))
@@ -140,11 +116,7 @@ def test_a_dask_worker_killed_mid_run_leaves_that_run_pending_not_failed(
         _check_interrupted(out, stderr, "died while running it (KilledWorker)")
         before = _snapshot(out)
         assert len(before) > at_kill, "the runs after the kill did not go on"
-
-        again = _sweep(spec, out, "--scheduler", running.address)
-        stdout, stderr = again.communicate(timeout=60)
-    assert again.returncode == 0, (stdout, stderr)
-    _check_finished(out, before, stdout)
+        _finish(spec, out, running.address, before)
 
 
 def test_a_scheduler_without_workers_is_given_up_on_after_the_worker_timeout(
