@@ -588,7 +588,7 @@ def _connect(executor: Any) -> None:
     try:
         executor.connect()
     except SchedulerUnreachable as exc:
-        _fail(2, f"error: --scheduler {exc}")
+        _fail(2, f"error: --scheduler {exc}", [f"--scheduler {exc}"])
 
 
 def _quiet_dask_logging(verbose: bool) -> None:

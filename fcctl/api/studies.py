@@ -126,7 +126,8 @@ class SweepResults:
     Attributes:
         name: the sweep's name.
         directory: the sweep directory.
-        status: complete (every run recorded, failed ones included) or incomplete.
+        status: complete (every run recorded, failed ones included), interrupted (runs
+            pending after a signal or a lost scheduler or worker) or incomplete (running).
         total, complete, failed, pending: counts of runs.
         columns: the table's columns, as in `results.csv`: index, run_id, the swept paths,
             seed, stage, status, error, the metrics, wall_s, worker (run_dir with keep: runs).
