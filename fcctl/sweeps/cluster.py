@@ -17,11 +17,10 @@ import asyncio
 import contextlib
 import re
 import socket
+import threading
 import time
-from collections.abc import Iterator, Sequence
-from concurrent.futures import ThreadPoolExecutor
-from concurrent.futures import TimeoutError as FutureTimeout
-from typing import Any
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, TypeVar, cast
 
 from fcctl.sweeps.executors import (
     POLL_INTERVAL,
@@ -40,6 +39,8 @@ WORKER_TIMEOUT = 60.0
 WORKER_CHECK_INTERVAL = 1.0
 #: How long closing the client may take [s]; after a lost scheduler there is nothing to wait for.
 CLOSE_TIMEOUT = 2.0
+
+T = TypeVar("T")
 
 _ADDRESS = re.compile(r"^(?:(?P<scheme>[A-Za-z][A-Za-z0-9+.-]*)://)?(?P<location>.*)$")
 
@@ -87,19 +88,18 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> str:
     """
     host, port = parse_scheduler(address)
     deadline = time.monotonic() + timeout
-    with ThreadPoolExecutor(1, thread_name_prefix="fcctl-probe") as pool:
-        try:  # a resolver can take long: bounded like the rest
-            infos = pool.submit(socket.getaddrinfo, host, port, 0, socket.SOCK_STREAM).result(
-                timeout=_left(deadline)
-            )
-        except socket.gaierror as exc:
-            raise SchedulerUnreachable(
-                f"{address}: cannot resolve the host {host!r} ({exc.strerror})"
-            ) from None
-        except FutureTimeout:
-            raise SchedulerUnreachable(
-                f"{address}: resolving the host {host!r} took longer than {timeout:g} s"
-            ) from None
+    try:
+        infos = _in_thread(
+            lambda: socket.getaddrinfo(host, port, 0, socket.SOCK_STREAM), _left(deadline)
+        )
+    except socket.gaierror as exc:
+        raise SchedulerUnreachable(
+            f"{address}: cannot resolve the host {host!r} ({exc.strerror})"
+        ) from None
+    except TimeoutError:
+        raise SchedulerUnreachable(
+            f"{address}: resolving the host {host!r} took longer than {timeout:g} s"
+        ) from None
     family, kind, proto, _, sockaddr = infos[0]
     with socket.socket(family, kind, proto) as probe:
         probe.settimeout(_left(deadline))
@@ -117,17 +117,38 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> str:
         except OSError as exc:
             raise SchedulerUnreachable(f"{address}: cannot connect: {exc.strerror}") from None
     url = f"tcp://[{host}]:{port}" if ":" in host else f"tcp://{host}:{port}"
-    with ThreadPoolExecutor(1, thread_name_prefix="fcctl-probe") as pool:
-        try:
-            server = pool.submit(asyncio.run, _identity(url, _left(deadline))).result()
-        except Exception:  # a handshake that times out or a peer that speaks something else
-            server = None
+    try:
+        server = _in_thread(lambda: asyncio.run(_identity(url, _left(deadline))), _left(deadline))
+    except Exception:  # a handshake that times out or a peer that speaks something else
+        server = None
     if server != "Scheduler":
         raise SchedulerUnreachable(
             f"{address}: something listens there, but it is not a Dask scheduler"
             + (f" (a {server})" if server else "")
         )
     return url
+
+
+def _in_thread(call: Callable[[], T], timeout: float) -> T:
+    """`call()` in a daemon thread, given up on after `timeout` seconds (TimeoutError): a
+    resolver or a peer that hangs can neither hold up the command nor its exit."""
+    box: list[Any] = []
+
+    def run() -> None:
+        try:
+            box.append((True, call()))
+        except BaseException as exc:  # handed to the caller
+            box.append((False, exc))
+
+    thread = threading.Thread(target=run, daemon=True, name="fcctl-probe")
+    thread.start()
+    thread.join(timeout)
+    if not box:
+        raise TimeoutError(f"no answer within {timeout:g} s")
+    ok, value = box[0]
+    if not ok:
+        raise value
+    return cast(T, value)
 
 
 def _left(deadline: float) -> float:

@@ -208,7 +208,8 @@ CASES = [
     _sweep(
         "scheduler-unresolvable",
         SWEEP,
-        r"^error: --scheduler tcp://no-such-host\.invalid:8786: cannot resolve the host" + ONE_LINE,
+        r"^error: --scheduler tcp://no-such-host\.invalid:8786: (cannot resolve|resolving) the host"
+        + ONE_LINE,
         "--scheduler",
         "tcp://no-such-host.invalid:8786",
     ),

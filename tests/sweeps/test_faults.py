@@ -176,7 +176,11 @@ class _Silent:
     ("address", "message"),
     [
         ("tcp://127.0.0.1:{free}", r"nothing is listening there \(connection refused\)"),
-        ("tcp://no-such-host.invalid:8786", r"cannot resolve the host 'no-such-host\.invalid'"),
+        # NXDOMAIN at once, or (without a name server) the resolver's time bounded
+        (
+            "tcp://no-such-host.invalid:8786",
+            r"(cannot resolve|resolving) the host 'no-such-host\.invalid'",
+        ),
         ("tcp://127.0.0.1", r"no port; give tcp://HOST:PORT"),
         ("tls://127.0.0.1:8786", r"unsupported scheme 'tls'"),
         ("tcp://127.0.0.1:99999", r"the port must be a number from 1 to 65535"),
