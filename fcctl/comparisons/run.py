@@ -256,12 +256,16 @@ def _prepare(comparison: Comparison, out: Path, overwrite: bool) -> dict[str, Ru
     text = comparison.resolved_yaml()
     spec_file = out / SPEC_FILE
     if not overwrite and spec_file.is_file():
+        summary = _summary_of(out)  # none yet: killed before its first run was recorded
+        digest = summary.get("configs_sha256", "") if summary else comparison.configs_sha256
         differs = (
             "the spec"
             if spec_file.read_text(encoding="utf-8") != text
-            else "the experiment configs of its runs (a base or variant file changed)"
-            if _summary_of(out).get("configs_sha256") != comparison.configs_sha256
             else None
+            if digest == comparison.configs_sha256
+            else "the experiment configs of its runs (a base or variant file changed)"
+            if digest
+            else "what its runs were (an older fcctl wrote it without their configs' digest)"
         )
         if differs is not None:
             raise ConfigError.single(
@@ -270,7 +274,7 @@ def _prepare(comparison: Comparison, out: Path, overwrite: bool) -> dict[str, Ru
                 "resume it with what it was started with, choose another --out, or pass "
                 "--overwrite to start again",
             )
-        return _recorded(comparison, _summary_of(out))
+        return _recorded(comparison, summary)
     prepare_directory(out, overwrite)
     write_atomic(spec_file, text)
     return {}

@@ -212,16 +212,10 @@ class InfrastructureLost(ExecutorError):
     finish; the runs it had not finished stay pending, for the same command to do later.
 
     Attributes:
-        run_ids: the runs it names as lost, when it was those runs' workers that went (the
-            others not yielded are pending too).
         run: the results of the study so far, when fcctl's Python API raised it; else None.
     """
 
     run: Any = None
-
-    def __init__(self, message: str, run_ids: Sequence[str] = ()) -> None:
-        super().__init__(message)
-        self.run_ids = tuple(run_ids)
 
 
 def runs_lost(lost: Sequence[tuple[str, str]], where: str) -> InfrastructureLost:
@@ -229,4 +223,4 @@ def runs_lost(lost: Sequence[tuple[str, str]], where: str) -> InfrastructureLost
     reasons = list(dict.fromkeys(why for _, why in lost))
     why = reasons[0] + (f" (and {len(reasons) - 1} other reasons)" if len(reasons) > 1 else "")
     count = f"{len(lost)} run{'s' * (len(lost) > 1)}"
-    return InfrastructureLost(f"{count} could not finish {where}: {why}", [r for r, _ in lost])
+    return InfrastructureLost(f"{count} could not finish {where}: {why}")

@@ -107,3 +107,16 @@ def test_a_comparison_killed_hard_says_running_and_the_same_command_finishes_it(
     (tmp_path / "other.yaml").write_text(SPEC.replace("0.02]", "0.03]"))
     with pytest.raises(ConfigError, match=r"holds a different comparison \(it differs in the spec"):
         run_comparison(load_comparison(tmp_path / "other.yaml"), out, workers=1)
+
+
+def test_resuming_refuses_a_directory_whose_runs_configs_changed(tmp_path: Path) -> None:
+    (tmp_path / "base.yaml").write_text("extends: section2/pressing\ntask: {duration: 0.3}\n")
+    (tmp_path / "spec.yaml").write_text(
+        "name: edited\nbase: base.yaml\nvariants: [{name: a}]\nmetrics: [peak_normal_force_N]\n"
+    )
+    out = tmp_path / "out"
+    run_comparison(load_comparison(tmp_path / "spec.yaml"), out, workers=1)
+    # the spec is the same text, but a run would now be another experiment
+    (tmp_path / "base.yaml").write_text("extends: section2/pressing\ntask: {duration: 0.4}\n")
+    with pytest.raises(ConfigError, match=r"it differs in the experiment configs of its runs"):
+        run_comparison(load_comparison(tmp_path / "spec.yaml"), out, workers=1)
