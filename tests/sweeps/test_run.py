@@ -84,7 +84,8 @@ def test_local_and_dask_executors_give_the_in_process_results(sweep: Sweep, tmp_
         host="127.0.0.1",
         dashboard_address=None,
     ) as cluster:
-        executor = DaskExecutor(cluster.scheduler_address)
+        # a short wait for workers: it must never fire while the cluster has some
+        executor = DaskExecutor(cluster.scheduler_address, worker_timeout=0.5)
         run_sweep(sweep, tmp_path / "dask", executor=executor)
         workers = {r["worker"] for r in read_records(tmp_path / "dask").values()}
     assert _metrics(tmp_path / "dask") == expected
