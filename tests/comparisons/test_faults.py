@@ -64,15 +64,20 @@ def test_a_worker_process_that_keeps_dying_leaves_its_runs_pending_not_failed(
             assert entry["metrics"] == done[entry["run_id"]]["metrics"]
 
 
-def test_a_comparison_killed_hard_says_running_and_the_same_command_finishes_it(
-    tmp_path: Path,
+@pytest.mark.parametrize(
+    ("signum", "status"),
+    [(signal.SIGKILL, "running"), (signal.SIGINT, "interrupted")],
+    ids=["killed-hard", "ctrl-c"],
+)
+def test_a_stopped_comparison_never_looks_finished_and_the_same_command_finishes_it(
+    tmp_path: Path, signum: int, status: str
 ) -> None:
     (tmp_path / "spec.yaml").write_text(SPEC)
     out = tmp_path / "out"
-    argv = [sys.executable, "-m", "fcctl", "compare", "spec.yaml", "--out", "out"]
+    argv = [sys.executable, "-m", "fcctl", "compare", "spec.yaml", "--out", "out", "--workers"]
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     first = subprocess.Popen(
-        [*argv, "--workers", "1"],
+        [*argv, "2"],
         cwd=tmp_path,
         env=env,
         text=True,
@@ -84,20 +89,21 @@ def test_a_comparison_killed_hard_says_running_and_the_same_command_finishes_it(
         if (out / "summary.json").is_file() and "complete" in _statuses(out):
             break
         time.sleep(0.01)
-    first.send_signal(signal.SIGKILL)
-    first.communicate(timeout=30)
+    first.send_signal(signum)
+    _, stderr = first.communicate(timeout=60)
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] == "running"  # killed hard: it never looks finished
+    assert summary["status"] == status  # never `complete` with runs not done
     kept = [r for r in summary["results"] if r["status"] == "complete"]
-    assert 1 <= len(kept) < 6
+    assert 1 <= len(kept) < 6 and "failed" not in _statuses(out)
+    if signum == signal.SIGINT:
+        assert first.returncode == 1 and summary["interrupted_by"] == "SIGINT"
+        assert stderr.splitlines()[-1] == (
+            f"comparison interrupted by SIGINT; {6 - len(kept)} of 6 runs pending; "
+            "run the same command again to finish them"
+        )
 
     second = subprocess.run(
-        [*argv, "--workers", "1"],
-        cwd=tmp_path,
-        env=env,
-        text=True,
-        capture_output=True,
-        timeout=120,
+        [*argv, "1"], cwd=tmp_path, env=env, text=True, capture_output=True, timeout=120
     )
     assert second.returncode == 0, second.stderr
     assert f"{len(kept)} of 6 runs were already recorded" in second.stdout
