@@ -216,6 +216,14 @@ def guarded(action: Callable[[], T]) -> T:
         _fail(1, f"error: {exc}", [str(exc)])
 
 
+def _check_out(path: Path, option: str = "--out", **kwargs: bool) -> None:
+    """Refuse an output directory that cannot be written (exit 2, one line), before any work:
+    `fcctl.directories.check_output`, the one check every command that writes makes."""
+    from fcctl.directories import check_output
+
+    guarded(lambda: check_output(path, option, **kwargs))
+
+
 @app.command()
 def validate(
     config: Annotated[
@@ -324,6 +332,7 @@ def simulate(
         loaded = guarded(partial(_load_stage, config, overrides, stage.value, f"--stage {stage}"))
     stages = list(STAGES) if stage is StageChoice.all else [loaded.config.controller.stage]
     target = out if out is not None else _default_out(loaded.config.name)
+    _check_out(target, fresh=True, overwrite=overwrite)
     out_.detail(f"read {loaded.source}; stages {', '.join(stages)}; writing {target}")
     with stop_on_signals() as flag, StageProgress(enabled=out_.progress) as progress:
         result = guarded(
@@ -350,7 +359,7 @@ def simulate(
             figures = _plot(result.directory, out_)
         else:  # plot what was logged; the failed run decides the exit code
             with contextlib.suppress(typer.Exit):
-                figures = _plot(result.directory, out_)
+                figures = _plot(result.directory, out_, allow_incomplete=True)
     out_.document(_directory_document(result.summary, result.directory, figures))
     if result.error is not None:
         _exit(1, f"run failed: {result.error}")
@@ -361,18 +370,27 @@ def _directory_document(summary: dict[str, Any], directory: Path, figures: list[
     return {**summary, "directory": str(directory), "figures": [str(f) for f in figures]}
 
 
-def _plot(directory: Path, out: Output) -> list[Path]:
+def _plot(directory: Path, out: Output, *, allow_incomplete: bool = False) -> list[Path]:
+    """Write the figures of a directory (`fcctl plot`); a run killed hard is recovered first,
+    and one that is not complete is refused (exit 1) unless `allow_incomplete`, which draws it
+    with a note in each figure and on stderr."""
     from fcctl.directories import plot_directory
     from fcctl.plots.files import on_figure_saved
     from fcctl.progress import CountProgress
 
+    if directory.is_dir():  # the figures are written into it (else: plot says what it is)
+        _check_out(directory, "RUN", busy_ok=True)
     with (
         CountProgress(f"plot {directory.name}", None, "figures", enabled=out.progress) as bar,
         on_figure_saved(bar.figure),
     ):
-        written = guarded(lambda: plot_directory(directory))
-    out.say("\n".join(f"wrote {path}" for path in written))
-    return written
+        plotted = guarded(lambda: plot_directory(directory, allow_incomplete=allow_incomplete))
+    if plotted.recovered is not None and plotted.recovered.message:
+        out.note(f"recovered {directory}: {plotted.recovered.message}")
+    out.say("\n".join(f"wrote {path}" for path in plotted.files))
+    if plotted.incomplete:
+        out.note(f"note: {directory}: incomplete run: {'; '.join(plotted.incomplete)}")
+    return plotted.files
 
 
 @app.command("plot")
@@ -383,6 +401,14 @@ def plot_command(
             help="Run directory written by `fcctl simulate` (or a sweep or comparison directory).",
         ),
     ],
+    allow_incomplete: Annotated[
+        bool,
+        typer.Option(
+            "--allow-incomplete",
+            help="Draw a run that is not complete (a stage failed, interrupted, killed or not "
+            "run): what is there, with a note in each figure. Without it such a run exits 1.",
+        ),
+    ] = False,
     quiet: QuietOption = False,
     verbose: VerboseOption = False,
 ) -> None:
@@ -391,8 +417,36 @@ def plot_command(
     fig09_x, fig10_beta (point_surface) or fig11_x, fig12_beta (form_fit), else NAME_x, NAME_beta.
 
     Plus a figure of δ and the contact force: fig09_10_, fig11_12_ or NAME_delta_force.
+
+    A run whose process was killed hard is recovered first, as `fcctl recover` does. A run
+    that is not complete names its missing or unfinished stages and exits 1, unless
+    --allow-incomplete.
     """
-    _plot(run_dir, _output(quiet, verbose))
+    _plot(run_dir, _output(quiet, verbose), allow_incomplete=allow_incomplete)
+
+
+@app.command("recover")
+def recover_command(
+    run_dir: Annotated[
+        Path, typer.Argument(help="Run directory whose `fcctl simulate` was killed hard.")
+    ],
+    quiet: QuietOption = False,
+    verbose: VerboseOption = False,
+) -> None:
+    """Recover a run whose process was killed hard (SIGKILL, out of memory, power loss).
+
+    The stage it was in is recorded in summary.json as killed, with the run; a stage log it
+    was writing becomes RUN/<stage>.killed/ (a rosbag2 directory of every message up to the
+    last whole chunk). A run that completed, failed or was interrupted is left as it is.
+    `fcctl plot` does the same on its own first.
+    """
+    from fcctl.directories import recover_run
+
+    out = _output(quiet, verbose)
+    if run_dir.is_dir():
+        _check_out(run_dir, "RUN")
+    recovery = guarded(lambda: recover_run(run_dir))
+    out.say(f"{run_dir}: {recovery.message or 'nothing to recover (its process was not killed)'}")
 
 
 @app.command("design-sensor")
@@ -412,6 +466,13 @@ def design_sensor(
             help="Output directory: sensor.yaml (use as `sensor: {design: ...}`) and layout.png.",
         ),
     ],
+    overwrite: Annotated[
+        bool,
+        typer.Option(
+            "--overwrite",
+            help="Write into a non-empty --out, replacing a previous design's files there.",
+        ),
+    ] = False,
     json: JsonOption = False,
     quiet: QuietOption = False,
     verbose: VerboseOption = False,
@@ -422,6 +483,7 @@ def design_sensor(
     from fcctl.sensor_design.files import sensor_file_data
 
     output = _output(quiet, verbose, json)
+    _check_out(out, fresh=True, overwrite=overwrite)
     written = guarded(lambda: write_sensor_design(spec, out))
     figure_file = guarded(lambda: write_layout_figure(written.design, out))
     output.say(written.table)
@@ -517,6 +579,7 @@ def sweep(
         _connect(executor)  # first: a bad address is known within the timeout
     try:
         loaded = guarded(lambda: load_sweep(spec, set_ or []))
+        _check_out(out)  # a non-empty one may hold this sweep, to resume
         output.note(f"sweep {loaded.spec.name}: {len(loaded.runs)} runs on {executor.description}")
         with (
             stop_on_signals() as flag,
@@ -637,6 +700,7 @@ def compare(
 
     output = _output(quiet, verbose, json)
     loaded = guarded(lambda: load_comparison(spec, tuple(set_ or [])))
+    _check_out(out, fresh=True, overwrite=overwrite)
     output.note(f"comparison {loaded.spec.name}: {len(loaded.runs)} runs")
     bar = CountProgress(
         f"comparison {loaded.spec.name}", len(loaded.runs), "runs", enabled=output.progress
@@ -759,6 +823,7 @@ def init_command(
     from fcctl.schema.copying import copy_shipped
 
     output = _output(quiet, verbose)
+    _check_out(directory, "DIR")
     written = guarded(lambda: copy_shipped(name, directory, resolve=resolve, overwrite=overwrite))
     output.say(f"wrote {written}")
 

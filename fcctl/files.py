@@ -3,13 +3,18 @@
 Every summary, spec, record and table fcctl writes goes through `replacing` (or `write_atomic`
 for text): written to a temporary file next to the target and renamed over it, so that a
 reader, or a sweep resumed after a kill, sees the old file or the whole new one, never half.
+
+A process writing a directory holds it (`holding`, an advisory lock on the directory itself),
+so that another command can tell a run in progress (`held`) from one whose process was
+killed: the kernel drops the lock with the process, however it ends.
 """
 
 from __future__ import annotations
 
+import fcntl
 import os
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 
@@ -67,3 +72,65 @@ def slug(text: str) -> str:
     """`text` as a file name: every character but letters, digits and ``._-`` becomes ``_``,
     and none is left at either end."""
     return "".join(c if c.isalnum() or c in "._-" else "_" for c in text).strip("_")
+
+
+@contextmanager
+def holding(directory: Path) -> Iterator[None]:
+    """Within the block, `directory` is held by this process: `held(directory)` is True
+    in any other process until the block ends or this process dies (even by SIGKILL).
+
+    The lock is `flock` on the directory itself, so it leaves no file behind. A file
+    system without locks (some network mounts) holds nothing and is not an error.
+    """
+    try:
+        fd = os.open(directory, os.O_RDONLY | os.O_DIRECTORY)
+    except OSError:
+        yield  # the caller's own writes will report what is wrong with the directory
+        return
+    try:
+        with suppress(OSError):  # held by another process already, or no locks here
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def held(directory: Path) -> bool:
+    """Whether another process holds `directory` (`holding`): a run still being written."""
+    try:
+        fd = os.open(directory, os.O_RDONLY | os.O_DIRECTORY)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    except OSError:  # no locks on this file system: nobody can hold it
+        return False
+    finally:
+        os.close(fd)
+    return False
+
+
+#: Longest file name (one path component) most file systems allow, in bytes (NAME_MAX).
+NAME_MAX = 255
+
+
+def file_name_problem(name: str, limit: int = NAME_MAX) -> str | None:
+    """What keeps `name` from being one file name inside a directory, or None if it can be.
+
+    A file name is one path component: not empty, not ``.`` or ``..``, no ``/`` or ``\\``
+    (either would lead out of the directory or into another), no control characters (no
+    file system or terminal shows them faithfully), and at most `limit` bytes in UTF-8.
+    """
+    if not name:
+        return "is empty"
+    if name in {".", ".."}:
+        return f"{name!r} is not a file name (it names a directory, not a new one)"
+    if "/" in name or "\\" in name:
+        return "holds a path separator ('/' or '\\'); give a plain name, not a path"
+    if bad := next((c for c in name if ord(c) < 32 or ord(c) == 127), None):
+        return f"holds the control character {bad!r}"
+    if (size := len(name.encode("utf-8", "surrogateescape"))) > limit:
+        return f"is {size} bytes long; at most {limit} are allowed"
+    return None

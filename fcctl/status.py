@@ -15,6 +15,10 @@ FAILED = "failed"
 #: A stage stopped on a signal (Ctrl-C, SIGTERM); not a result, to be run again.
 INTERRUPTED = "interrupted"
 
+#: A stage whose process was killed hard (SIGKILL, out of memory) before it could say; set
+#: when what it left is recovered (`fcctl recover`), its log then `<stage>.killed/`.
+KILLED = "killed"
+
 #: `summary.json` of a run while its stages are running (a run killed hard stays so).
 RUNNING = "running"
 #: A run of a comparison that has not ended (the comparison was interrupted first).

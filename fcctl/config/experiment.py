@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from fcctl.config.checks import cross_field_problems
@@ -17,7 +17,12 @@ from fcctl.config.sensor import SensorConfig
 from fcctl.config.task import TaskConfig
 from fcctl.config.tool import ToolConfig
 from fcctl.config.tracking import TrackingConfig
+from fcctl.files import file_name_problem
 from fcctl.schema import CROSS_SECTION_ERROR, Model
+
+#: Longest experiment name [bytes]: the default run directory runs/NAME-YYYYmmdd-HHMMSS and
+#: the figures NAME_feedforward.png are named after it, and a file name holds 255 bytes.
+NAME_MAX_BYTES = 200
 
 
 class ExperimentConfig(Model):
@@ -36,6 +41,15 @@ class ExperimentConfig(Model):
     task: TaskConfig
     plant: PlantConfig = PlantConfig()
     logging: LoggingConfig = LoggingConfig()
+
+    @field_validator("name")
+    @classmethod
+    def _file_name(cls, value: str) -> str:
+        # Run directories and figures are named after it: it must stay one name in runs/.
+        problem = file_name_problem(value, NAME_MAX_BYTES)
+        if problem is not None:
+            raise ValueError(f"names the run directory and its figures, but {problem}")
+        return value
 
     @model_validator(mode="after")
     def _consistent_across_sections(self) -> ExperimentConfig:

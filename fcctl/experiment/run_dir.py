@@ -31,7 +31,7 @@ from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError, FcctlError, RunInterrupted, SimulationError
 from fcctl.experiment.metrics import json_ready, simulated_time, stage_flags, stage_metrics
 from fcctl.experiment.runner import ProgressCallback, StageOutcome, StopCheck, run_stage
-from fcctl.files import write_atomic
+from fcctl.files import holding, write_atomic
 from fcctl.logs.errors import LogError
 from fcctl.spatial import se3_from_config
 from fcctl.status import COMPLETE, FAILED, RUNNING
@@ -251,46 +251,48 @@ def simulate(
         "config": CONFIG,
         "seed": config.seed,
         "status": RUNNING,
+        "planned_stages": list(stages),  # what a run killed hard had still to do
         "stages": {},
     }
     result = RunResult(out, summary)
-    try:
+    with holding(out):  # while held, another command sees the run is in progress
         try:
-            (out / CONFIG).write_text(resolved_yaml(config), encoding="utf-8")
-            write_json(out / SUMMARY, summary)
-        except OSError as exc:
-            raise ConfigError.single(
-                str(out), f"cannot write the run directory: {exc}", path="--out"
-            ) from None
-        for stage in stages:
-            cfg = stage_config(config, stage)
-            outcome, metrics = measure_stage(
-                cfg,
-                should_stop=should_stop,
-                on_progress=None if on_progress is None else partial(on_progress, stage),
-            )
-            metrics["log"] = write_log(outcome, metrics, out, cfg) if write_logs else None
-            summary["stages"][stage] = metrics
-            result.outcomes[stage] = outcome
-            error = outcome.error
-            if error is None and (problem := save_summary(out, summary)) is not None:
-                error = _summary_error(summary, problem)  # the stage itself is complete
-            if error is not None:
-                result.error = error
-                summary["status"] = outcome.record.status if outcome.error else FAILED
-                summary["error"] = str(error)
-                break
-        else:
-            summary["status"] = COMPLETE
-    except ConfigError:
-        if created:
-            shutil.rmtree(out, ignore_errors=True)
-        raise
-    problem = save_summary(out, summary)
-    if problem is not None and not _is_summary_error(result.error):
-        if result.error is not None:  # say both: why the run failed, and that the file is old
-            problem = OSError(f"{problem} (the run failed: {result.error})")
-        result.error = _summary_error(summary, problem)
+            try:
+                (out / CONFIG).write_text(resolved_yaml(config), encoding="utf-8")
+                write_json(out / SUMMARY, summary)
+            except OSError as exc:
+                raise ConfigError.single(
+                    str(out), f"cannot write the run directory: {exc}", path="--out"
+                ) from None
+            for stage in stages:
+                cfg = stage_config(config, stage)
+                outcome, metrics = measure_stage(
+                    cfg,
+                    should_stop=should_stop,
+                    on_progress=None if on_progress is None else partial(on_progress, stage),
+                )
+                metrics["log"] = write_log(outcome, metrics, out, cfg) if write_logs else None
+                summary["stages"][stage] = metrics
+                result.outcomes[stage] = outcome
+                error = outcome.error
+                if error is None and (problem := save_summary(out, summary)) is not None:
+                    error = _summary_error(summary, problem)  # the stage itself is complete
+                if error is not None:
+                    result.error = error
+                    summary["status"] = outcome.record.status if outcome.error else FAILED
+                    summary["error"] = str(error)
+                    break
+            else:
+                summary["status"] = COMPLETE
+        except ConfigError:
+            if created:
+                shutil.rmtree(out, ignore_errors=True)
+            raise
+        problem = save_summary(out, summary)
+        if problem is not None and not _is_summary_error(result.error):
+            if result.error is not None:  # say both: why the run failed, and that the file is old
+                problem = OSError(f"{problem} (the run failed: {result.error})")
+            result.error = _summary_error(summary, problem)
     return result
 
 

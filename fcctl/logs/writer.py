@@ -97,14 +97,34 @@ def write_stage(
     directory = Path(directory)
     target = _target(directory, name)
     encoded = _encode(record, int(plant_decimation), typestore())
+    with staged_bag(directory, name) as bag:
+        _write_bag(bag, encoded, _custom_data(record, int(plant_decimation)))
+    return target
 
+
+#: Suffix of the staging directory a bag is written in (`staged_bag`).
+PARTIAL_SUFFIX = ".partial"
+
+
+@contextmanager
+def staged_bag(directory: Path, name: str) -> Iterator[Path]:
+    """The path to write the bag ``directory/name`` at: inside a fresh staging directory
+    ``<name>.<random>.partial/``, moved to ``directory/name`` when the block ends; on an
+    error the staging directory is deleted and nothing is left at the target. A process
+    killed in the block leaves the staging directory (`fcctl.logs.recovery`).
+
+    Raises:
+        LogError: a bad name, an existing target, or a failure of the writer or the file
+            system.
+    """
+    target = _target(directory, name)
     try:
-        staging = Path(tempfile.mkdtemp(prefix=f"{name}.", suffix=".partial", dir=directory))
+        staging = Path(tempfile.mkdtemp(prefix=f"{name}.", suffix=PARTIAL_SUFFIX, dir=directory))
     except OSError as exc:
         raise LogError(f"cannot write a bag into {directory}: {exc}") from exc
     try:
         bag = staging / name
-        _write_bag(bag, encoded, _custom_data(record, int(plant_decimation)))
+        yield bag
         if target.exists() or target.is_symlink():
             raise LogError(f"{target} appeared while writing; not overwriting it")
         bag.rename(target)
@@ -116,7 +136,6 @@ def write_stage(
         raise
     with suppress(OSError):  # an empty staging directory left behind is harmless
         staging.rmdir()
-    return target
 
 
 def _target(directory: Path, name: str) -> Path:
@@ -168,7 +187,7 @@ def _write_bag(bag: Path, encoded: Sequence[_EncodedTopic], custom_data: dict[st
             writer.set_custom_data(key, value)
         connections = []
         for e in encoded:
-            msgdef, rihs01 = _definition(e.topic.msgtype)
+            msgdef, rihs01 = definition(e.topic.msgtype)
             connections.append(
                 writer.add_connection(e.topic.name, e.topic.msgtype, msgdef=msgdef, rihs01=rihs01)
             )
@@ -203,8 +222,12 @@ def _gc_paused() -> Iterator[None]:
 
 
 @cache
-def _definition(msgtype: str) -> tuple[str, str]:
-    """ros2msg schema text and RIHS01 hash of `msgtype` in `typestore()`, computed once."""
+def definition(msgtype: str) -> tuple[str, str]:
+    """ros2msg schema text and RIHS01 hash of `msgtype` in `typestore()`, computed once.
+
+    Raises:
+        TypesysError: `msgtype` is not in the typestore.
+    """
     store = typestore()
     return store.generate_msgdef(msgtype, ros_version=2)[0], store.hash_rihs01(msgtype)
 

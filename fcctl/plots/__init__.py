@@ -46,12 +46,14 @@ __all__ = [
     "StageLog",
     "delta_force_figure",
     "figure_names",
+    "incomplete_note",
     "orientation_figure",
     "plot_run",
     "position_figure",
     "read_run",
     "run_figures",
     "stage_label",
+    "write_run_figures",
 ]
 
 
@@ -75,27 +77,59 @@ def plot_run(run_dir: Path) -> list[Path]:
     Raises:
         ConfigError: not a run directory, no stage logs, an unreadable log, or the figures
             cannot be written; the message names the path.
+        IncompleteRunError: a run that is not complete and has no stage log at all (one
+            with some is drawn, with the note `incomplete_note`).
     """
-    run_dir = Path(run_dir)
+    return write_run_figures(read_run(Path(run_dir)))
+
+
+def write_run_figures(run: RunLogs) -> list[Path]:
+    """Write the figures of a run read back (`read_run`) into its directory, as `plot_run`
+    does; a run that is not complete says so in each figure and in the files' metadata
+    (PNG Description, PDF Subject)."""
+    if run.directory is None:
+        raise ValueError("a run in memory has no directory to write its figures into")
+    note = incomplete_note(run)
     written: list[Path] = []
-    for stem, figure in run_figures(read_run(run_dir)):
-        written += save_figure(figure, run_dir / stem)
+    for stem, figure in run_figures(run):
+        written += save_figure(figure, run.directory / stem, note=note)
     return written
+
+
+def incomplete_note(run: RunLogs) -> str | None:
+    """``incomplete: stage 4.4 killed, logged up to t = 3.20 s; ...``, or None for a run
+    that completed."""
+    return f"incomplete: {'; '.join(run.incomplete)}" if run.incomplete else None
 
 
 def run_figures(run: RunLogs) -> list[tuple[str, Figure]]:
     """The figures `plot_run` writes, as (file stem, matplotlib Figure), in its order.
 
     `run` is a run directory read back (`read_run`) or a run in memory
-    (`RunLogs.from_records`).
+    (`RunLogs.from_records`). A run that is not complete (`RunLogs.incomplete`) carries the
+    note `incomplete_note` above each figure (a text with gid ``incomplete``).
     """
     names = figure_names(run.name)
-    return [
+    figures = [
         (names.x, position_figure(run)),
         (names.beta, orientation_figure(run)),
         (names.delta_force, delta_force_figure(run)),
         *_feature_figures(run),
     ]
+    note = incomplete_note(run)
+    if note is not None:  # above everything else, in red: the curves are not the whole run
+        for _, figure in figures:
+            figure.text(
+                0.5,
+                1.0,
+                note,
+                ha="center",
+                va="bottom",
+                color="#b00000",
+                fontsize=10.0,
+                gid="incomplete",
+            )
+    return figures
 
 
 #: Figures of the §2 features a run used: (file suffix, the record group that marks the

@@ -27,10 +27,12 @@ def on_figure_saved(listener: Callable[[Path], None]) -> Iterator[None]:
         _listener.reset(token)
 
 
-def save_figure(figure: Any, stem: Path) -> list[Path]:
+def save_figure(figure: Any, stem: Path, *, note: str | None = None) -> list[Path]:
     """Write `figure` as `stem.png` and `stem.pdf`; returns the files, PNG first.
 
-    The PDF carries no creation date, so the same logs give the same file.
+    The PDF carries no creation date, so the same logs give the same file. A `note` (what
+    the figure lacks, e.g. an incomplete run) goes into the files' metadata too: the PNG's
+    Description, the PDF's Subject.
 
     Raises:
         ConfigError: a file cannot be written (the message names it).
@@ -45,7 +47,7 @@ def save_figure(figure: Any, stem: Path) -> list[Path]:
                 dpi=PNG_DPI,
                 bbox_inches="tight",
                 pad_inches=0.05,
-                metadata={"CreationDate": None} if fmt == "pdf" else None,
+                metadata=_metadata(fmt, note),
             )
         except OSError as exc:
             raise ConfigError.single(str(path), f"cannot write the figure: {exc}") from None
@@ -53,3 +55,9 @@ def save_figure(figure: Any, stem: Path) -> list[Path]:
     if (listener := _listener.get()) is not None:
         listener(stem)
     return written
+
+
+def _metadata(fmt: str, note: str | None) -> dict[str, Any] | None:
+    if fmt == "pdf":
+        return {"CreationDate": None, **({"Subject": note} if note else {})}
+    return {"Description": note} if note else None

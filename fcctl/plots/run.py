@@ -2,8 +2,13 @@
 
 Nothing here comes from the memory of a run: the experiment name and desired wrench are read
 from ``config.yaml``, the stages from ``summary.json``, every curve from the stage's rosbag2
-log (``DIR/<stage>/``, or ``DIR/<stage>.failed/`` / ``.interrupted/``), read once with
-`fcctl.logs.read_stage`. Layout and topics: docs/design.md §5.
+log (``DIR/<stage>/``, or ``DIR/<stage>.failed/`` / ``.interrupted/`` / ``.killed/``), read
+once with `fcctl.logs.read_stage`. Layout and topics: docs/design.md §5.
+
+A run that is not complete is read as far as it goes, and says so: `RunLogs.incomplete` names
+each stage that failed, was interrupted or killed, has no log, or was planned and never run,
+and a run still in progress; the figures carry that note (`fcctl plot` refuses such a run
+unless asked to draw it anyway).
 """
 
 from __future__ import annotations
@@ -18,16 +23,37 @@ import numpy as np
 from ruamel.yaml import YAML, YAMLError
 
 from fcctl.config.models import STAGES
-from fcctl.errors import ConfigError
+from fcctl.errors import ConfigError, FcctlError
 from fcctl.experiment.run_dir import CONFIG, SUMMARY
+from fcctl.files import held
 from fcctl.logs import LogError, read_stage
-from fcctl.status import COMPLETE, FAILED, INTERRUPTED
+from fcctl.status import COMPLETE, FAILED, INTERRUPTED, KILLED, RUNNING
 
 if TYPE_CHECKING:
     from fcctl.signals import StageRecord
 
-#: Statuses a stage log can be marked with in its directory name (`run_dir.log_name`).
-MARKED_STATUSES = (FAILED, INTERRUPTED)
+#: Statuses a stage log can be marked with in its directory name (`run_dir.log_name`, and
+#: `fcctl.directories.recover_run` for a killed stage).
+MARKED_STATUSES = (FAILED, INTERRUPTED, KILLED)
+
+
+class NoStageLog(ConfigError):
+    """A stage the summary lists has no log in the run directory (bad input, exit code 2,
+    when the run claims to be complete)."""
+
+
+class IncompleteRunError(FcctlError):
+    """A run that is not complete, where a complete one is asked for (CLI exit code 1).
+
+    Attributes:
+        directory: the run directory.
+        incomplete: what is missing or unfinished, one note per stage (`RunLogs.incomplete`).
+    """
+
+    def __init__(self, directory: Path, incomplete: Sequence[str], hint: str = "") -> None:
+        self.directory = directory
+        self.incomplete = tuple(incomplete)
+        super().__init__(f"{directory}: incomplete run: {'; '.join(incomplete)}{hint}")
 
 
 @dataclass(frozen=True)
@@ -125,12 +151,16 @@ class RunLogs:
         desired_wrench: configured ftd, mtd, tcp frame [N, N m] (config.yaml
             ``controller.desired_wrench``).
         stages: one entry per stage with a log, in the order none, 4.2, 4.3, 4.4.
+        incomplete: what keeps the run from being complete, one note per stage (e.g.
+            "stage 4.4 killed at t = 3.20 s", "stages 4.3, 4.4 not run"); empty for a run
+            that completed.
     """
 
     directory: Path | None
     name: str
     desired_wrench: tuple[float, ...]
     stages: tuple[StageLog, ...]
+    incomplete: tuple[str, ...] = ()
 
     @classmethod
     def from_records(
@@ -156,9 +186,14 @@ def read_run(run_dir: Path) -> RunLogs:
     Returns:
         The run's name, desired wrench and the signals of each stage listed in summary.json.
 
+    A stage without a log, and one that did not complete, is noted in `RunLogs.incomplete`
+    (so are stages summary.json plans but does not list, and a run still in progress or
+    killed before it could say).
+
     Raises:
-        ConfigError: not a run directory, a stage without a log, or an unreadable log; the
-            message names the offending path.
+        ConfigError: not a run directory, an unreadable log, or a run that says it is
+            complete and has no stage log; the message names the offending path.
+        IncompleteRunError: a run that is not complete and has no stage log to draw.
     """
     run_dir = Path(run_dir)
     if not run_dir.exists():
@@ -168,14 +203,56 @@ def read_run(run_dir: Path) -> RunLogs:
     summary = read_summary(run_dir)
     name, desired_wrench = _read_config(run_dir)
     listed = summary.get("stages")
-    if not isinstance(listed, dict) or not listed:
+    status = summary.get("status")
+    if not isinstance(listed, dict) or (not listed and status not in (RUNNING, KILLED)):
         raise ConfigError.single(
             str(run_dir / SUMMARY), "lists no stages: there are no stage logs to plot"
         )
     order = {stage: k for k, stage in enumerate(STAGES)}
     stages = sorted(listed, key=lambda s: (order.get(s, len(order)), s))
-    logs = tuple(_read_stage_log(run_dir, stage, listed[stage]) for stage in stages)
-    return RunLogs(run_dir, name, desired_wrench, logs)
+    logs, incomplete, missing = [], [], []
+    for stage in stages:
+        entry = listed[stage]
+        try:
+            log = _read_stage_log(run_dir, stage, entry)
+        except NoStageLog as exc:
+            missing.append(exc)
+            incomplete.append(_no_log_note(stage, entry))
+            continue
+        logs.append(log)
+        if log.status != COMPLETE:
+            incomplete.append(_stage_note(stage, log.status, entry))
+    planned = summary.get("planned_stages")
+    not_run = [s for s in planned if s not in listed] if isinstance(planned, list) else []
+    if not_run:
+        incomplete.append(f"stage{'s' if len(not_run) > 1 else ''} {', '.join(not_run)} not run")
+    if status == RUNNING:
+        incomplete.append(
+            "the run is still in progress"
+            if held(run_dir)
+            else "the run ended without a word (summary.json says running): run `fcctl recover`"
+        )
+    if not logs:
+        if missing and (status == COMPLETE or not incomplete):
+            raise missing[0]
+        raise IncompleteRunError(run_dir, incomplete, ": no stage log to plot")
+    return RunLogs(run_dir, name, desired_wrench, tuple(logs), tuple(incomplete))
+
+
+def _stage_note(stage: str, status: str, entry: Any) -> str:
+    """``stage 4.4 failed at t = 0.03 s``: the stage, how it ended and, if known, when (for
+    a killed stage: how far its recovered log goes)."""
+    at = _simulated_time(entry)
+    if status == KILLED:  # killed while its log was written: the recovered part
+        return f"stage {stage} killed" + ("" if at is None else f", logged up to t = {at:.2f} s")
+    return f"stage {stage} {status}" + ("" if at is None else f" at t = {at:.2f} s")
+
+
+def _no_log_note(stage: str, entry: Any) -> str:
+    status = entry.get("status") if isinstance(entry, dict) else None
+    if status == KILLED:
+        return f"stage {stage} killed during the simulation, nothing of it logged"
+    return f"stage {stage}: no log"
 
 
 def read_summary(run_dir: Path) -> dict[str, Any]:
@@ -238,7 +315,7 @@ def stage_log_directory(run_dir: Path, stage: str, entry: Any) -> tuple[Path, st
         if path.is_dir():
             marked = candidate.rpartition(".")[2] if candidate in names else COMPLETE
             return path, marked
-    raise ConfigError.single(
+    raise NoStageLog.single(
         str(run_dir / stage),
         f"{SUMMARY} lists stage {stage} but there is no stage log "
         f"({', '.join(dict.fromkeys(candidates))})",
