@@ -378,19 +378,35 @@ def _plot(directory: Path, out: Output, *, allow_incomplete: bool = False) -> li
     from fcctl.plots.files import on_figure_saved
     from fcctl.progress import CountProgress
 
+    notes: list[str] = []
     if directory.is_dir():  # the figures are written into it (else: plot says what it is)
         _check_out(directory, "RUN", busy_ok=True)
+        _recover(directory, out)
     with (
         CountProgress(f"plot {directory.name}", None, "figures", enabled=out.progress) as bar,
         on_figure_saved(bar.figure),
     ):
-        plotted = guarded(lambda: plot_directory(directory, allow_incomplete=allow_incomplete))
-    if plotted.recovered is not None and plotted.recovered.message:
-        out.note(f"recovered {directory}: {plotted.recovered.message}")
-    out.say("\n".join(f"wrote {path}" for path in plotted.files))
-    if plotted.incomplete:
-        out.note(f"note: {directory}: incomplete run: {'; '.join(plotted.incomplete)}")
-    return plotted.files
+        written = guarded(
+            lambda: plot_directory(
+                directory, allow_incomplete=allow_incomplete, on_incomplete=notes.extend
+            )
+        )
+    out.say("\n".join(f"wrote {path}" for path in written))
+    if notes:
+        out.note(f"note: {directory}: incomplete run: {'; '.join(notes)}")
+    return written
+
+
+def _recover(directory: Path, out: Output) -> None:
+    """Recover a run directory whose process was killed hard (`fcctl recover`), saying so."""
+    from fcctl.directories import is_run_directory, recover_run
+    from fcctl.files import held
+
+    if not is_run_directory(directory) or held(directory):
+        return  # nothing to recover (plot says what the directory is, or that it is running)
+    recovery = guarded(lambda: recover_run(directory))
+    if recovery.message:
+        out.note(f"recovered {directory}: {recovery.message}")
 
 
 @app.command("plot")

@@ -50,28 +50,19 @@ PLOTTERS = (
 )
 
 
-@dataclass(frozen=True)
-class Plotted:
-    """What `plot_directory` did.
+def plot_directory(
+    path: Path,
+    *,
+    allow_incomplete: bool = True,
+    on_incomplete: Callable[[tuple[str, ...]], None] | None = None,
+) -> list[Path]:
+    """Write the figures of a run, sweep or comparison directory; returns the files written.
 
-    Attributes:
-        files: the figure files written.
-        incomplete: for a run that is not complete, what it lacks (`RunLogs.incomplete`),
-            also noted in each figure; empty otherwise.
-        recovered: what `recover_run` did to the run first, if anything.
-    """
-
-    files: list[Path]
-    incomplete: tuple[str, ...] = ()
-    recovered: Recovery | None = None
-
-
-def plot_directory(path: Path, *, allow_incomplete: bool = False) -> Plotted:
-    """Write the figures of a run, sweep or comparison directory.
-
-    A run killed hard is recovered first (`recover_run`). A run that is not complete is
-    refused unless `allow_incomplete`; with it, what is there is drawn and each figure says
-    what is missing.
+    A run killed hard is recovered first (`recover_run`; not one still in progress). A run
+    that is not complete
+    (`fcctl.plots.RunLogs.incomplete`) is drawn as far as it goes, each figure saying what is
+    missing, and `on_incomplete` is called with those notes; without `allow_incomplete` it
+    is refused instead (`fcctl plot` without --allow-incomplete).
 
     Raises:
         ConfigError: see `fcctl.plots.plot_run`; for a sweep or comparison, also when its
@@ -83,20 +74,30 @@ def plot_directory(path: Path, *, allow_incomplete: bool = False) -> Plotted:
     path = Path(path)
     for marker, kind, module, function in PLOTTERS:
         if (path / marker).is_file():
-            return Plotted(_plotter(path, marker, kind, module, function)(path))
+            return _plotter(path, marker, kind, module, function)(path)
     from fcctl.plots import write_run_figures
     from fcctl.plots.run import IncompleteRunError, read_run
 
-    recovered = recover_run(path) if path.is_dir() and (path / SUMMARY).is_file() else None
+    if is_run_directory(path) and not held(path):  # one in progress is drawn as it is
+        recover_run(path)
     run = read_run(path)
     if run.incomplete and not allow_incomplete:
-        done = f" ({recovered.message})" if recovered is not None and recovered.message else ""
         raise IncompleteRunError(
             path,
             run.incomplete,
-            f"; nothing drawn{done}; pass --allow-incomplete to draw what is there",
+            "; nothing drawn (pass --allow-incomplete to draw what is there)",
         )
-    return Plotted(write_run_figures(run), run.incomplete, recovered)
+    written = write_run_figures(run)
+    if run.incomplete and on_incomplete is not None:
+        on_incomplete(run.incomplete)
+    return written
+
+
+def is_run_directory(path: Path) -> bool:
+    """Whether `path` looks like a run directory: a summary.json, and not a sweep's or a
+    comparison's."""
+    path = Path(path)
+    return (path / SUMMARY).is_file() and not any((path / m).is_file() for m, *_ in PLOTTERS)
 
 
 def _plotter(
@@ -255,6 +256,16 @@ def recover_run(run_dir: Path) -> Recovery:
     from fcctl.plots.run import read_summary
 
     run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        reason = "is not a directory" if run_dir.exists() else "no such run directory"
+        raise ConfigError.single(str(run_dir), reason)
+    for marker, kind, *_ in PLOTTERS:
+        if (run_dir / marker).is_file():
+            raise ConfigError.single(
+                str(run_dir),
+                f"is a {kind} directory ({marker}), not a run: run the same fcctl command "
+                "again to finish it",
+            )
     summary = read_summary(run_dir)
     if summary.get("status") != RUNNING:
         return Recovery(run_dir)
@@ -349,6 +360,13 @@ def _recover_stage(run_dir: Path, stage: str, partials: list[PartialLog]) -> Rec
                 f"stage {stage} killed while its log was written; the log is recovered up "
                 f"to t = {t:.4f} s ({recovered.count} messages, {recovered.path.name}/)",
             )
+    if partial is not None:
+        return Recovery(
+            run_dir,
+            stage,
+            message=f"stage {stage} killed while its log was written, before any part of it "
+            "was whole: nothing of it to recover",
+        )
     return Recovery(
         run_dir,
         stage,

@@ -220,8 +220,9 @@ def read_run(run_dir: Path) -> RunLogs:
             incomplete.append(_no_log_note(stage, entry))
             continue
         logs.append(log)
-        if log.status != COMPLETE:
-            incomplete.append(_stage_note(stage, log.status, entry))
+        ended = entry.get("status", COMPLETE) if isinstance(entry, dict) else COMPLETE
+        if log.status != COMPLETE or ended != COMPLETE:  # the log's name, or the summary
+            incomplete.append(_stage_note(stage, log.status if ended == COMPLETE else ended, entry))
     planned = summary.get("planned_stages")
     not_run = [s for s in planned if s not in listed] if isinstance(planned, list) else []
     if not_run:
@@ -251,7 +252,7 @@ def _stage_note(stage: str, status: str, entry: Any) -> str:
 def _no_log_note(stage: str, entry: Any) -> str:
     status = entry.get("status") if isinstance(entry, dict) else None
     if status == KILLED:
-        return f"stage {stage} killed during the simulation, nothing of it logged"
+        return f"stage {stage} killed, nothing of it logged"
     return f"stage {stage}: no log"
 
 

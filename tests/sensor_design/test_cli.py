@@ -211,4 +211,4 @@ def test_unwritable_output_exits_2(tmp_path: Path) -> None:
     blocker.write_text("not a directory")
     code, output = run(SHIPPED_SPEC, blocker)
     assert code == 2
-    assert output.startswith(f"error: {blocker}: cannot write the design:")
+    assert output == f"error: {blocker}: --out: exists and is not a directory\n"
