@@ -116,7 +116,7 @@ def test_a_run_killed_while_writing_a_log_is_left_saying_running(
     assert not (run / "none").exists()
     log = partial_mcap(run)
     assert log is not None
-    with pytest.raises(ReaderError):  # what is left is no bag to rosbags
+    with pytest.raises((ReaderError, FileNotFoundError)):  # no bag to rosbags: no metadata
         Reader(log.parent).open()
 
 
