@@ -1,14 +1,18 @@
 """Files written whole: the temporaries a hard kill leaves behind are removed, a live
-writer's are not."""
+writer's are not; a directory being written is held until its writer ends, however it ends;
+what one file name may be."""
 
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
 
-from fcctl.files import remove_stale_temporaries, replacing
+import pytest
+
+from fcctl.files import file_name_problem, held, holding, remove_stale_temporaries, replacing
 
 
 def _dead_pid() -> int:
@@ -39,3 +43,72 @@ def test_the_temporary_name_is_the_one_replacing_writes(tmp_path: Path) -> None:
         seen = tmp.name
     assert seen == f".run.json.{os.getpid()}.tmp"
     assert target.read_text() == "{}"
+
+
+# -- a directory held by the process writing it ------------------------------------------------
+
+
+def _holder(directory: Path) -> subprocess.Popen[str]:
+    """Another process holding `directory`, until killed."""
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sys, time\nfrom fcctl.files import holding\n"
+            "with holding(sys.argv[1]):\n    print('held', flush=True)\n    time.sleep(60)",
+            str(directory),
+        ],
+        env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])},
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    assert holder.stdout is not None and holder.stdout.readline() == "held\n"
+    return holder
+
+
+def test_a_held_directory_is_free_again_when_its_holder_is_killed(tmp_path: Path) -> None:
+    assert not held(tmp_path)
+    holder = _holder(tmp_path)
+    try:
+        assert held(tmp_path)
+    finally:
+        holder.send_signal(signal.SIGKILL)  # no chance to clean up: the kernel does
+        holder.wait(timeout=10)
+    assert not held(tmp_path)
+    assert list(tmp_path.iterdir()) == []  # the hold leaves no file
+
+
+def test_holding_ends_with_the_block(tmp_path: Path) -> None:
+    with holding(tmp_path):
+        pass
+    assert not held(tmp_path)
+    assert not held(tmp_path / "missing")
+
+
+# -- file names --------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("name", "problem"),
+    [
+        ("", "is empty"),
+        (".", "is not a file name"),
+        ("..", "is not a file name"),
+        ("../x", "path separator"),
+        ("/abs", "path separator"),
+        ("a\\b", "path separator"),
+        ("tab\there", "control character '\\t'"),
+        ("nul\x00", "control character '\\x00'"),
+        ("del\x7f", "control character '\\x7f'"),
+        ("n" * 256, "is 256 bytes long; at most 255 are allowed"),
+        ("ü" * 128, "is 256 bytes long"),  # bytes, not characters
+    ],
+)
+def test_what_is_not_one_file_name(name: str, problem: str) -> None:
+    found = file_name_problem(name)
+    assert found is not None and problem in found
+
+
+@pytest.mark.parametrize("name", ["point_surface", "a b", "x.y-z", "..hidden", "n" * 255, "ü"])
+def test_file_names(name: str) -> None:
+    assert file_name_problem(name) is None
