@@ -19,7 +19,6 @@ and ``mcap`` read the result as they read any stage log.
 
 from __future__ import annotations
 
-import json
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,18 +30,10 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import TypesysError
 
 from fcctl.logs.errors import LogError
-from fcctl.logs.topics import (
-    JOINT_STATE,
-    KEY_DECIMATION,
-    KEY_FORMAT,
-    KEY_JOINT_NAMES,
-    KEY_MESSAGE,
-    KEY_STAGE,
-    KEY_STATUS,
-    LOG_FORMAT,
-)
+from fcctl.logs.topics import JOINT_STATE
 from fcctl.logs.types import typestore
-from fcctl.logs.writer import PARTIAL_SUFFIX, definition, staged_bag
+from fcctl.logs.writer import PARTIAL_SUFFIX, custom_data, definition, staged_bag
+from fcctl.status import KILLED
 
 __all__ = ["PartialLog", "RecoveredLog", "partial_logs", "read_partial", "recover_bag"]
 
@@ -173,14 +164,7 @@ def recover_bag(
         if msgtype == JOINT_STATE and not joint_names:
             joint_state: Any = store.deserialize_cdr(data, JOINT_STATE)
             joint_names = list(joint_state.name)
-    custom = {
-        KEY_FORMAT: LOG_FORMAT,
-        KEY_STAGE: stage,
-        KEY_STATUS: "killed",
-        KEY_MESSAGE: message,
-        KEY_DECIMATION: "" if plant_decimation is None else str(plant_decimation),
-        KEY_JOINT_NAMES: json.dumps(joint_names),
-    }
+    custom = custom_data(stage, KILLED, message, plant_decimation, joint_names)
     definitions = {}
     for topic, msgtype in read.channels.values():
         try:

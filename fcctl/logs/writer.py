@@ -150,13 +150,27 @@ def _target(directory: Path, name: str) -> Path:
 
 
 def _custom_data(record: StageRecord, plant_decimation: int) -> dict[str, str]:
+    return custom_data(
+        record.stage, record.status, record.message, plant_decimation, record.joint_names
+    )
+
+
+def custom_data(
+    stage: str,
+    status: str,
+    message: str,
+    plant_decimation: int | None,
+    joint_names: Sequence[str],
+) -> dict[str, str]:
+    """The bag's custom_data (metadata.yaml): fcctl's keys, every value a string; an unknown
+    decimation is empty."""
     return {
         KEY_FORMAT: LOG_FORMAT,
-        KEY_STAGE: record.stage,
-        KEY_STATUS: record.status,
-        KEY_MESSAGE: record.message,
-        KEY_DECIMATION: str(plant_decimation),
-        KEY_JOINT_NAMES: json.dumps(list(record.joint_names)),
+        KEY_STAGE: stage,
+        KEY_STATUS: status,
+        KEY_MESSAGE: message,
+        KEY_DECIMATION: "" if plant_decimation is None else str(plant_decimation),
+        KEY_JOINT_NAMES: json.dumps(list(joint_names)),
     }
 
 

@@ -31,35 +31,81 @@ SYS = "/sys/fcctl-out"
 LONG = "n" * 300
 #: A run of several seconds of work, should it start.
 LONG_RUN = ("--set", "task.duration=120", "--stage", "all")
-OUT_ERROR = r"^error: {where}: --out: {what}\n\Z"
 
 
-def _out_error(where: str, what: str) -> str:
-    return OUT_ERROR.format(where=where, what=what)
+#: Names that are not one file name inside runs/: (case, YAML value, what is wrong); simulate
+#: refuses them at validation, located at the `name` line, before anything is written.
+BAD_NAMES = (
+    ("leaves-runs", "../../x", "holds a path separator"),
+    ("absolute", "/tmp/fcctl-x", "holds a path separator"),
+    ("with-a-slash", "a/b", "holds a path separator"),
+    ("with-a-backslash", "'a\\b'", "holds a path separator"),
+    ("dot-dot", "'..'", r"'\.\.' is not a file name"),
+    ("empty", "''", "is empty"),
+    ("too-long", LONG, "is 300 bytes long; at most 200 are allowed"),
+    ("control-character", '"run\\x07bell"', r"holds the control character '\\x07'"),
+)
 
 
-def _named(name_yaml: str) -> dict[str, str | None]:
-    return {"exp.yaml": f"extends: paper/point_surface\nname: {name_yaml}\n"}
+def _name_case(case: str, name_yaml: str, problem: str) -> Case:
+    return Case(
+        id=f"paths-name-{case}",
+        category="paths",
+        argv=("simulate", "exp.yaml", *SHORT),
+        files={"exp.yaml": f"extends: paper/point_surface\nname: {name_yaml}\n"},
+        exit_code=2,
+        message=rf"^error: exp\.yaml:2:7: name: names the run directory and its figures, but "
+        rf"{problem}",
+    )
+
+
+#: Every command that writes a directory: its arguments before the directory, and the
+#: option the messages name it by.
+WRITERS = {
+    "simulate": (("simulate", *SHORT, "-o"), "--out"),
+    "sweep": (("sweep", SWEEP, "-o"), "--out"),
+    "compare": (("compare", COMPARE, "-o"), "--out"),
+    "design-sensor": (("design-sensor", SENSOR, "-o"), "--out"),
+    "init": (("init", "paper/point_surface"), "DIR"),
+}
+
+
+def _writer_cases(command: str) -> list[Case]:
+    """A file, a place inside a file, a place no file can be created in: the same one-line
+    refusal from every command that writes."""
+    argv, option = WRITERS[command]
+    taken = {"taken": "a file\n"}
+    return [
+        Case(
+            id=f"paths-{command}-out-is-a-file",
+            category="paths",
+            argv=(*argv, "taken"),
+            files=taken,
+            exit_code=2,
+            message=rf"^error: taken: {option}: exists and is not a directory\n\Z",
+        ),
+        Case(
+            id=f"paths-{command}-out-inside-a-file",
+            category="paths",
+            argv=(*argv, "taken/out"),
+            files=taken,
+            exit_code=2,
+            message=rf"^error: taken/out: {option}: lies inside taken, which is not a "
+            r"directory\n\Z",
+        ),
+        Case(
+            id=f"paths-{command}-out-in-proc",
+            category="paths",
+            argv=(*argv, PROC),
+            exit_code=2,
+            message=rf"^error: {PROC}: {option}: cannot be written: .*/proc/self.*\n\Z",
+        ),
+    ]
 
 
 CASES = [
+    *(case for command in WRITERS for case in _writer_cases(command)),
     # -- simulate --out
-    Case(
-        id="paths-simulate-out-is-a-file",
-        category="paths",
-        argv=("simulate", "-o", "taken", *SHORT),
-        files={"taken": "a file\n"},
-        exit_code=2,
-        message=_out_error("taken", "exists and is not a directory"),
-    ),
-    Case(
-        id="paths-simulate-out-inside-a-file",
-        category="paths",
-        argv=("simulate", "-o", "taken/run", *SHORT),
-        files={"taken": "a file\n"},
-        exit_code=2,
-        message=_out_error(r"taken/run", "lies inside taken, which is not a directory"),
-    ),
     Case(
         id="paths-simulate-out-deep-inside-a-file",
         category="paths",
@@ -67,13 +113,6 @@ CASES = [
         files={"taken": "a file\n"},
         exit_code=2,
         message=r"--out: lies inside taken, which is not a directory",
-    ),
-    Case(
-        id="paths-simulate-out-in-proc",
-        category="paths",
-        argv=("simulate", "-o", PROC, *SHORT),
-        exit_code=2,
-        message=_out_error(PROC, "cannot be written: no (permission|file can be created).*"),
     ),
     Case(
         id="paths-simulate-out-in-sys",
@@ -115,71 +154,7 @@ CASES = [
         message=r"^error: runs/point_surface-\d{8}-\d{6}: --out: lies inside runs, which is not",
     ),
     # -- the experiment's name, which names runs/NAME-TIME and the figures
-    Case(
-        id="paths-name-leaves-runs",
-        category="paths",
-        argv=("simulate", "exp.yaml", *SHORT),
-        files=_named("../../x"),
-        exit_code=2,
-        message=r"exp\.yaml:2:7: name: names the run directory and its figures, but holds a "
-        r"path separator",
-    ),
-    Case(
-        id="paths-name-absolute",
-        category="paths",
-        argv=("simulate", "exp.yaml", *SHORT),
-        files=_named("/tmp/fcctl-x"),
-        exit_code=2,
-        message=r"exp\.yaml:2:7: name: .*path separator",
-    ),
-    Case(
-        id="paths-name-with-a-slash",
-        category="paths",
-        argv=("validate", "exp.yaml"),
-        files=_named("a/b"),
-        exit_code=2,
-        message=r"exp\.yaml:2:7: name: .*path separator",
-    ),
-    Case(
-        id="paths-name-with-a-backslash",
-        category="paths",
-        argv=("validate", "exp.yaml"),
-        files=_named("'a\\b'"),
-        exit_code=2,
-        message=r"exp\.yaml:2:7: name: .*path separator",
-    ),
-    Case(
-        id="paths-name-dot-dot",
-        category="paths",
-        argv=("simulate", "exp.yaml", *SHORT),
-        files=_named("'..'"),
-        exit_code=2,
-        message=r"exp\.yaml:2:7: name: .*'\.\.' is not a file name",
-    ),
-    Case(
-        id="paths-name-empty",
-        category="paths",
-        argv=("simulate", "exp.yaml", *SHORT),
-        files=_named("''"),
-        exit_code=2,
-        message=r"exp\.yaml:2:7: name: names the run directory and its figures, but is empty",
-    ),
-    Case(
-        id="paths-name-too-long",
-        category="paths",
-        argv=("simulate", "exp.yaml", *SHORT),
-        files=_named(LONG),
-        exit_code=2,
-        message=r"exp\.yaml:2:7: name: .*is 300 bytes long; at most 200 are allowed",
-    ),
-    Case(
-        id="paths-name-control-character",
-        category="paths",
-        argv=("validate", "exp.yaml"),
-        files=_named('"run\\x07bell"'),
-        exit_code=2,
-        message=r"exp\.yaml:2:7: name: .*holds the control character '\\x07'",
-    ),
+    *(_name_case(*row) for row in BAD_NAMES),
     Case(
         id="paths-name-set-on-the-command-line",
         category="paths",
@@ -187,38 +162,7 @@ CASES = [
         exit_code=2,
         message=r"--set name=\.\./escape: name: .*path separator",
     ),
-    # -- sweep and compare --out
-    Case(
-        id="paths-sweep-out-is-a-file",
-        category="paths",
-        argv=("sweep", SWEEP, "-o", "taken"),
-        files={"taken": "a file\n"},
-        exit_code=2,
-        message=_out_error("taken", "exists and is not a directory"),
-    ),
-    Case(
-        id="paths-sweep-out-inside-a-file",
-        category="paths",
-        argv=("sweep", SWEEP, "-o", "taken/sweep"),
-        files={"taken": "a file\n"},
-        exit_code=2,
-        message=r"--out: lies inside taken, which is not a directory",
-    ),
-    Case(
-        id="paths-sweep-out-in-proc",
-        category="paths",
-        argv=("sweep", SWEEP, "-o", PROC),
-        exit_code=2,
-        message=r"--out: cannot be written",
-    ),
-    Case(
-        id="paths-compare-out-is-a-file",
-        category="paths",
-        argv=("compare", COMPARE, "-o", "taken"),
-        files={"taken": "a file\n"},
-        exit_code=2,
-        message=_out_error("taken", "exists and is not a directory"),
-    ),
+    # -- compare --out
     Case(
         id="paths-compare-out-in-sys",
         category="paths",
@@ -236,21 +180,6 @@ CASES = [
     ),
     # -- design-sensor --out
     Case(
-        id="paths-design-sensor-out-is-a-file",
-        category="paths",
-        argv=("design-sensor", SENSOR, "-o", "taken"),
-        files={"taken": "a file\n"},
-        exit_code=2,
-        message=_out_error("taken", "exists and is not a directory"),
-    ),
-    Case(
-        id="paths-design-sensor-out-in-proc",
-        category="paths",
-        argv=("design-sensor", SENSOR, "-o", PROC),
-        exit_code=2,
-        message=r"--out: cannot be written",
-    ),
-    Case(
         id="paths-design-sensor-previous-result",
         category="paths",
         argv=("design-sensor", SENSOR, "-o", "design"),
@@ -267,30 +196,6 @@ CASES = [
         exit_code=0,
         message=r"^\Z",
         leaves=("design/layout.png", "design/layout.pdf"),
-    ),
-    # -- init DIR
-    Case(
-        id="paths-init-dir-is-a-file",
-        category="paths",
-        argv=("init", "paper/point_surface", "taken"),
-        files={"taken": "a file\n"},
-        exit_code=2,
-        message=r"^error: taken: DIR: exists and is not a directory\n\Z",
-    ),
-    Case(
-        id="paths-init-dir-inside-a-file",
-        category="paths",
-        argv=("init", "paper/point_surface", "taken/configs"),
-        files={"taken": "a file\n"},
-        exit_code=2,
-        message=r"DIR: lies inside taken, which is not a directory",
-    ),
-    Case(
-        id="paths-init-dir-in-proc",
-        category="paths",
-        argv=("init", "paper/point_surface", PROC),
-        exit_code=2,
-        message=r"DIR: cannot be written",
     ),
     # -- plot: the figures go into the run directory
     Case(
