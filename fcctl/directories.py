@@ -59,10 +59,9 @@ def plot_directory(
     """Write the figures of a run, sweep or comparison directory; returns the files written.
 
     A run killed hard is recovered first (`recover_run`; not one still in progress). A run
-    that is not complete
-    (`fcctl.plots.RunLogs.incomplete`) is drawn as far as it goes, each figure saying what is
-    missing, and `on_incomplete` is called with those notes; without `allow_incomplete` it
-    is refused instead (`fcctl plot` without --allow-incomplete).
+    that is not complete (`fcctl.plots.RunLogs.incomplete`) is drawn as far as it goes, each
+    figure saying what is missing, and `on_incomplete` is called with those notes; without
+    `allow_incomplete` it is refused instead (`fcctl plot` without --allow-incomplete).
 
     Raises:
         ConfigError: see `fcctl.plots.plot_run`; for a sweep or comparison, also when its
@@ -330,17 +329,20 @@ def _recover_stage(run_dir: Path, stage: str, partials: list[PartialLog]) -> Rec
     from fcctl.logs.recovery import recover_bag
 
     partial = next((p for p in partials if _stage_of(p.name) == stage), None)
-    for name in (stage, f"{stage}.{FAILED}", f"{stage}.{INTERRUPTED}"):
-        if partial is None and (run_dir / name / "metadata.yaml").is_file():
-            # Killed between writing the stage's log and recording it: the log is whole.
-            return Recovery(
-                run_dir,
-                stage,
-                run_dir / name,
-                message=f"stage {stage} killed after its log {name}/ was written, before "
-                "its metrics were recorded",
-            )
-    if partial is not None:
+    if partial is None:
+        for name in (stage, f"{stage}.{FAILED}", f"{stage}.{INTERRUPTED}"):
+            if (run_dir / name / "metadata.yaml").is_file():
+                # Killed between writing the stage's log and recording it: the log is whole.
+                return Recovery(
+                    run_dir,
+                    stage,
+                    run_dir / name,
+                    message=f"stage {stage} killed after its log {name}/ was written, before "
+                    "its metrics were recorded",
+                )
+    else:
+        # A recovery killed before it recorded what it wrote starts again from the partial.
+        shutil.rmtree(run_dir / f"{stage}.{KILLED}", ignore_errors=True)
         recovered = recover_bag(
             partial,
             run_dir,
