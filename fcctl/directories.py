@@ -31,11 +31,14 @@ from typing import TYPE_CHECKING, Any, cast
 
 from fcctl.errors import ConfigError
 from fcctl.experiment.run_dir import CONFIG, SUMMARY, write_json
-from fcctl.files import NAME_MAX, held, remove_stale_temporaries
+from fcctl.files import held, remove_stale_temporaries
 from fcctl.status import COMPLETE, FAILED, INTERRUPTED, KILLED, RUNNING
 
 if TYPE_CHECKING:
     from fcctl.logs.recovery import PartialLog
+
+#: Longest file name (one path component) most file systems allow, in bytes (NAME_MAX).
+NAME_MAX = 255
 
 #: A directory holding this file is a sweep, not a run.
 SWEEP_FILE = "sweep.yaml"

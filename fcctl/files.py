@@ -110,27 +110,3 @@ def held(directory: Path) -> bool:
     finally:
         os.close(fd)
     return False
-
-
-#: Longest file name (one path component) most file systems allow, in bytes (NAME_MAX).
-NAME_MAX = 255
-
-
-def file_name_problem(name: str, limit: int = NAME_MAX) -> str | None:
-    """What keeps `name` from being one file name inside a directory, or None if it can be.
-
-    A file name is one path component: not empty, not ``.`` or ``..``, no ``/`` or ``\\``
-    (either would lead out of the directory or into another), no control characters (no
-    file system or terminal shows them faithfully), and at most `limit` bytes in UTF-8.
-    """
-    if not name:
-        return "is empty"
-    if name in {".", ".."}:
-        return f"{name!r} is not a file name (it names a directory, not a new one)"
-    if "/" in name or "\\" in name:
-        return "holds a path separator ('/' or '\\'); give a plain name, not a path"
-    if bad := next((c for c in name if ord(c) < 32 or ord(c) == 127), None):
-        return f"holds the control character {bad!r}"
-    if (size := len(name.encode("utf-8", "surrogateescape"))) > limit:
-        return f"is {size} bytes long; at most {limit} are allowed"
-    return None

@@ -1,6 +1,5 @@
 """Files written whole: the temporaries a hard kill leaves behind are removed, a live
-writer's are not; a directory being written is held until its writer ends, however it ends;
-what one file name may be."""
+writer's are not; a directory being written is held until its writer ends, however it ends."""
 
 from __future__ import annotations
 
@@ -10,9 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
-from fcctl.files import file_name_problem, held, holding, remove_stale_temporaries, replacing
+from fcctl.files import held, holding, remove_stale_temporaries, replacing
 
 
 def _dead_pid() -> int:
@@ -83,32 +80,3 @@ def test_holding_ends_with_the_block(tmp_path: Path) -> None:
         pass
     assert not held(tmp_path)
     assert not held(tmp_path / "missing")
-
-
-# -- file names --------------------------------------------------------------------------------
-
-
-@pytest.mark.parametrize(
-    ("name", "problem"),
-    [
-        ("", "is empty"),
-        (".", "is not a file name"),
-        ("..", "is not a file name"),
-        ("../x", "path separator"),
-        ("/abs", "path separator"),
-        ("a\\b", "path separator"),
-        ("tab\there", "control character '\\t'"),
-        ("nul\x00", "control character '\\x00'"),
-        ("del\x7f", "control character '\\x7f'"),
-        ("n" * 256, "is 256 bytes long; at most 255 are allowed"),
-        ("ü" * 128, "is 256 bytes long"),  # bytes, not characters
-    ],
-)
-def test_what_is_not_one_file_name(name: str, problem: str) -> None:
-    found = file_name_problem(name)
-    assert found is not None and problem in found
-
-
-@pytest.mark.parametrize("name", ["point_surface", "a b", "x.y-z", "..hidden", "n" * 255, "ü"])
-def test_file_names(name: str) -> None:
-    assert file_name_problem(name) is None

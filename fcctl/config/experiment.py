@@ -17,7 +17,6 @@ from fcctl.config.sensor import SensorConfig
 from fcctl.config.task import TaskConfig
 from fcctl.config.tool import ToolConfig
 from fcctl.config.tracking import TrackingConfig
-from fcctl.files import file_name_problem
 from fcctl.schema import CROSS_SECTION_ERROR, Model
 
 #: Longest experiment name [bytes]: the default run directory runs/NAME-YYYYmmdd-HHMMSS and
@@ -45,8 +44,18 @@ class ExperimentConfig(Model):
     @field_validator("name")
     @classmethod
     def _file_name(cls, value: str) -> str:
-        # Run directories and figures are named after it: it must stay one name in runs/.
-        problem = file_name_problem(value, NAME_MAX_BYTES)
+        # Run directories and figures are named after it: it must stay one file name in runs/.
+        problem = None
+        if not value:
+            problem = "is empty"
+        elif value in {".", ".."}:
+            problem = f"{value!r} is not a file name"
+        elif "/" in value or "\\" in value:
+            problem = "holds a path separator ('/' or '\\'); give a plain name, not a path"
+        elif bad := next((c for c in value if ord(c) < 32 or ord(c) == 127), None):
+            problem = f"holds the control character {bad!r}"
+        elif (size := len(value.encode("utf-8", "surrogateescape"))) > NAME_MAX_BYTES:
+            problem = f"is {size} bytes long; at most {NAME_MAX_BYTES} are allowed"
         if problem is not None:
             raise ValueError(f"names the run directory and its figures, but {problem}")
         return value
