@@ -716,7 +716,7 @@ def compare(
 
     output = _output(quiet, verbose, json)
     loaded = guarded(lambda: load_comparison(spec, tuple(set_ or [])))
-    _check_out(out, fresh=True, overwrite=overwrite)
+    _check_out(out)  # a non-empty one may hold this comparison, to resume
     output.note(f"comparison {loaded.spec.name}: {len(loaded.runs)} runs")
     bar = CountProgress(
         f"comparison {loaded.spec.name}", len(loaded.runs), "runs", enabled=output.progress
