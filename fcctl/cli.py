@@ -1,6 +1,7 @@
 """Command-line interface: parse, call one library function, map exceptions to exit codes.
 
-Exit codes: 0 success, 2 bad input (with file:line:col for YAML), 1 failed or interrupted run.
+Exit codes: 0 success, 2 bad input (with file:line:col for YAML), 1 failed or interrupted run,
+130 interrupted by Ctrl-C before a run started (while loading).
 Heavy modules (pinocchio, matplotlib, dask) are imported inside the commands that need
 them, so that `fcctl --help` and `fcctl validate` answer quickly.
 
@@ -202,6 +203,11 @@ def _fail(code: int, message: str, problems: list[str] | None = None) -> NoRetur
     _exit(code, message)
 
 
+#: Exit code of a command stopped by Ctrl-C outside a run (while loading its input): the
+#: shell's 128 + SIGINT, as Typer gives it.
+INTERRUPTED_EXIT = 130
+
+
 def guarded(action: Callable[[], T]) -> T:
     """Run `action`, turning fcctl's exceptions into messages and exit codes (and, with
     --json, an error document on stdout)."""
@@ -214,6 +220,8 @@ def guarded(action: Callable[[], T]) -> T:
         _fail(1, f"run failed: {exc}", [str(exc)])
     except FcctlError as exc:
         _fail(1, f"error: {exc}", [str(exc)])
+    except KeyboardInterrupt:  # Ctrl-C while loading (a run turns SIGINT into RunInterrupted)
+        _fail(INTERRUPTED_EXIT, "interrupted by SIGINT")
 
 
 def _check_out(path: Path, option: str = "--out", **kwargs: bool) -> None:

@@ -10,6 +10,9 @@ from typing import Any
 from fcctl.config.controller import STAGES, Stage
 from fcctl.config.derived import resolve_derived
 from fcctl.config.experiment import ExperimentConfig
+from fcctl.config.record import budget_problem
+from fcctl.config.urdf import Urdf, UrdfError, read_urdf
+from fcctl.errors import ConfigError, Problem
 from fcctl.schema import (
     Matrix6,
     YamlDocument,
@@ -97,7 +100,10 @@ def override_experiment(
 
 
 def _resolve_files(config: ExperimentConfig, doc: YamlDocument) -> ExperimentConfig:
+    """The config with its files resolved, the URDF read and the run's memory checked: the
+    problems a run would meet at its start (or end) are found at validation."""
     urdf = resolve_file(doc, config.robot.urdf, ("robot", "urdf"))
+    _check_robot(config, doc, _read_urdf(doc, urdf))
     robot = config.robot.model_copy(update={"urdf": str(urdf)})
     sensor = config.sensor
     if sensor.design is not None:
@@ -109,6 +115,48 @@ def _resolve_files(config: ExperimentConfig, doc: YamlDocument) -> ExperimentCon
             update["range"] = design_range
         sensor = sensor.model_copy(update=update)
     return config.model_copy(update={"robot": robot, "sensor": sensor})
+
+
+def _read_urdf(doc: YamlDocument, path: Path) -> Urdf:
+    """The URDF's links and joints; its problems located at `robot.urdf` of the config, with
+    their line in the URDF."""
+    try:
+        return read_once(("urdf", str(path)), lambda: read_urdf(path))
+    except UrdfError as exc:
+        location, dotted = doc.locate(("robot", "urdf"))
+        where = f"{path}:{exc.line}:{exc.column or 1}" if exc.line is not None else str(path)
+        raise ConfigError([Problem(location, dotted, f"{exc.message} ({where})")]) from None
+
+
+def _check_robot(config: ExperimentConfig, doc: YamlDocument, urdf: Urdf) -> None:
+    """The frames and per-joint values the config names exist in the URDF, and a stage's
+    record fits the memory budget on this arm."""
+    problems = []
+    robot = config.robot
+    if robot.flange_frame not in urdf.frames:
+        problems.append(
+            (
+                ("robot", "flange_frame"),
+                f"no link or joint {robot.flange_frame!r} in {urdf.path.name} "
+                f"(links: {', '.join(urdf.links)})",
+            )
+        )
+    joints = len(urdf.movable)
+    for name in ("armature", "ik_seed"):
+        values = getattr(robot, name)
+        if values is not None and len(values) != joints:
+            problems.append(
+                (
+                    ("robot", name),
+                    f"{len(values)} values for the {joints} joints of {urdf.path.name} "
+                    f"({', '.join(j.name for j in urdf.movable)})",
+                )
+            )
+    if (message := budget_problem(config, joints)) is not None:
+        problems.append((("task", "duration"), message))
+    if problems:
+        located = [(doc.locate(key), message) for key, message in problems]
+        raise ConfigError([Problem(at, dotted, message) for (at, dotted), message in located])
 
 
 def _read_sensor_design(path: Path) -> tuple[Matrix6, tuple[float, ...] | None]:

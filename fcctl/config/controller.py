@@ -8,7 +8,15 @@ from typing import Annotated, Literal
 from pydantic import Field, field_validator, model_validator
 
 from fcctl.config.common import AXES6, Axis6
-from fcctl.schema import Model, NonNegative, NonNegativeVec6, Positive, Vec6
+from fcctl.schema import (
+    Finite,
+    Integer,
+    Model,
+    NonNegative,
+    NonNegativeVec6,
+    Positive,
+    Vec6,
+)
 
 STAGES = ("none", "4.2", "4.3", "4.4")
 Stage = Literal["none", "4.2", "4.3", "4.4"]
@@ -108,13 +116,13 @@ class DirectConfig(Model):
     crossover: Positive | None = Field(
         None, description="tuning: crossover ω_c [rad/s]; null: from the phase margin"
     )
-    phase_margin: Annotated[float, Field(gt=0.0, lt=90.0)] = Field(
+    phase_margin: Annotated[Finite, Field(gt=0.0, lt=90.0)] = Field(
         45.0, description="tuning: phase margin at the crossover [deg]"
     )
-    zero_ratio: Annotated[float, Field(ge=0.0, le=1.0)] = Field(
+    zero_ratio: Annotated[Finite, Field(ge=0.0, le=1.0)] = Field(
         0.25, description="tuning: PI zero at this fraction of the crossover [-]"
     )
-    resonance_fraction: Annotated[float, Field(gt=0.0, le=1.0)] = Field(
+    resonance_fraction: Annotated[Finite, Field(gt=0.0, le=1.0)] = Field(
         0.125,
         description="tuning: the crossover stays below this fraction of the tool's lowest "
         "natural frequency on the sensor [-]",
@@ -145,7 +153,7 @@ class ImpedanceConfig(Model):
     stiffness: NonNegativeVec6 = Field((1.0,) * 6, description="K per DOF [-] (1: unbiased)")
     damping: NonNegativeVec6 = Field((0.0,) * 6, description="D per DOF [s]")
     inertia: NonNegativeVec6 = Field((0.0,) * 6, description="M per DOF [s²]")
-    horizon_cycles: Annotated[int, Field(ge=1, le=2000)] = Field(
+    horizon_cycles: Annotated[Integer, Field(ge=1, le=2000)] = Field(
         50, description="n_imp: equations i = 0..n_imp, i.e. n_imp + 1 future values [T0]"
     )
 

@@ -17,7 +17,7 @@ from fcctl.config.sensor import SensorConfig
 from fcctl.config.task import TaskConfig
 from fcctl.config.tool import ToolConfig
 from fcctl.config.tracking import TrackingConfig
-from fcctl.schema import CROSS_SECTION_ERROR, Model
+from fcctl.schema import CROSS_SECTION_ERROR, FileName, Integer, Model
 
 #: Longest experiment name [bytes]: the default run directory runs/NAME-YYYYmmdd-HHMMSS and
 #: the figures NAME_feedforward.png are named after it, and a file name holds 255 bytes.
@@ -27,9 +27,9 @@ NAME_MAX_BYTES = 200
 class ExperimentConfig(Model):
     """One simulated experiment."""
 
-    name: str = "experiment"
+    name: FileName = Field("experiment", description="names the run directory, runs/NAME-TIME")
     description: str = ""
-    seed: Annotated[int, Field(ge=0)] = 0
+    seed: Annotated[Integer, Field(ge=0)] = 0
     robot: RobotConfig = RobotConfig()
     tool: ToolConfig
     sensor: SensorConfig

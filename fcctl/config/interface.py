@@ -6,10 +6,10 @@ from typing import Annotated
 
 from pydantic import Field, model_validator
 
-from fcctl.schema import Model, Positive
+from fcctl.schema import Finite, Integer, Model, Positive
 
-Probability = Annotated[float, Field(ge=0.0, lt=1.0, allow_inf_nan=False)]
-PacketIndices = tuple[Annotated[int, Field(ge=0)], ...]
+Probability = Annotated[Finite, Field(ge=0.0, lt=1.0)]
+PacketIndices = tuple[Annotated[Integer, Field(ge=0)], ...]
 
 
 class PacketConfig(Model):
@@ -24,7 +24,7 @@ class PacketConfig(Model):
     """
 
     loss_probability: Probability = Field(0.0, description="long-run share of lost packets")
-    burst_length: Annotated[float, Field(ge=1.0, allow_inf_nan=False)] | None = Field(
+    burst_length: Annotated[Finite, Field(ge=1.0)] | None = Field(
         None,
         description="mean number of consecutive lost packets; null: independent losses "
         "(mean burst 1/(1 − loss_probability))",
@@ -32,7 +32,7 @@ class PacketConfig(Model):
     late_probability: Probability = Field(
         0.0, description="share of the packets not lost that arrive late"
     )
-    late_cycles: Annotated[int, Field(ge=1)] = Field(
+    late_cycles: Annotated[Integer, Field(ge=1)] = Field(
         1, description="a late packet arrives this many cycles after its due time"
     )
     lost: PacketIndices = Field((), description="fixed pattern: packets (cycle indices) lost")
@@ -61,10 +61,10 @@ class InterfaceConfig(Model):
     """The slow robot interface: period T0, latency and the predictive segment (§2)."""
 
     period: Positive = Field(0.010, description="interface period T0 [s]")
-    latency_cycles: Annotated[int, Field(ge=0)] = Field(
+    latency_cycles: Annotated[Integer, Field(ge=0)] = Field(
         1, description="cycles between the controller's send and the robot's use"
     )
-    horizon_cycles: Annotated[int, Field(ge=1)] = Field(
+    horizon_cycles: Annotated[Integer, Field(ge=1)] = Field(
         8, description="length of the predictive trajectory segment [T0]"
     )
     horizon_time_constants: Positive | None = Field(

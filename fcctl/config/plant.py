@@ -7,7 +7,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field
 
-from fcctl.schema import Model, Positive, Vec3
+from fcctl.schema import Integer, Model, Positive, Vec3
 
 
 class PlantConfig(Model):
@@ -16,7 +16,7 @@ class PlantConfig(Model):
     step: Positive = Field(
         0.001, description="plant step = the robot's servo (and interpolation) period [s]"
     )
-    substeps: Annotated[int, Field(ge=1, le=64)] = Field(
+    substeps: Annotated[Integer, Field(ge=1, le=64)] = Field(
         1, description="integration sub-steps per plant step"
     )
     gravity: Vec3 = Field((0.0, 0.0, -9.81), description="world frame [m/s²]")
@@ -34,6 +34,6 @@ class PlantConfig(Model):
 class LoggingConfig(Model):
     """What goes into the MCAP logs."""
 
-    plant_decimation: Annotated[int, Field(ge=1)] = Field(
+    plant_decimation: Annotated[Integer, Field(ge=1)] = Field(
         1, description="keep every n-th plant-rate sample of /fcctl/tcp_pose, /joint_states, ..."
     )

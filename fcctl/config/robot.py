@@ -7,7 +7,7 @@ from typing import Literal
 from pydantic import Field
 
 from fcctl.config.common import PoseConfig
-from fcctl.schema import Finite, Model, NonNegative, Positive
+from fcctl.schema import FileName, Finite, Model, NonNegative, Positive
 
 
 class ServoConfig(Model):
@@ -28,7 +28,7 @@ class ServoConfig(Model):
 class RobotConfig(Model):
     """The arm: a URDF, where its flange is, and how it follows commands."""
 
-    urdf: str = Field("robots/kr210_r2700.urdf", description="URDF path (relative: to the config)")
+    urdf: FileName = Field("robots/kr210_r2700.urdf", description="URDF path (relative: to the config)")
     flange_frame: str = "flange"
     base_pose: PoseConfig = PoseConfig()
     mode: Literal["servo", "ideal"] = Field(

@@ -7,6 +7,7 @@ from pydantic import Field, model_validator
 
 from fcctl.config.common import AXES6, Axis6, PoseConfig
 from fcctl.schema import (
+    FileName,
     Matrix6,
     Model,
     NonNegative,
@@ -34,7 +35,7 @@ class SensorConfig(Model):
         None, description="(kx, ky, kz [N/m], kα, kβ, kγ [N m/rad]) at the sensor centre"
     )
     stiffness_matrix: Matrix6 | None = Field(None, description="6×6 stiffness, sensor frame, SI")
-    design: str | None = Field(None, description="sensor.yaml from `fcctl design-sensor`")
+    design: FileName | None = Field(None, description="sensor.yaml from `fcctl design-sensor`")
     damping_diagonal: NonNegativeVec6 = Field(
         (0.0,) * 6, description="(N s/m ×3, N m s/rad ×3) viscous damping at the sensor centre"
     )

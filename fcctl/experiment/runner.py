@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fcctl.config.models import ExperimentConfig
+from fcctl.config.record import record_groups
 from fcctl.control.controller import CycleOutput, ForceController
 from fcctl.control.direct import DirectGains
 from fcctl.control.reference import Reference
@@ -65,22 +66,6 @@ class StageOutcome:
     starved_ticks: int = 0
     interface: InterfaceCounts = InterfaceCounts()
     direct_gains: DirectGains | None = None
-
-
-def record_groups(config: ExperimentConfig) -> frozenset[str]:
-    """The optional record groups (and log topics) a config's features produce."""
-    groups = set()
-    if config.interface.packets.active or config.controller.type == "direct":
-        groups.add("interface")
-    if config.contact.object.moves or config.tracking.enabled:
-        groups.add("object")
-    if config.tracking.enabled:
-        groups.add("tracking")
-    if config.controller.impedance.enabled:
-        groups.add("impedance")
-    if config.controller.force_feedforward:
-        groups.add("feedforward")
-    return frozenset(groups)
 
 
 def run_stage(

@@ -7,15 +7,71 @@ maps one such vector onto another in the same order.
 
 from __future__ import annotations
 
+import numbers
+import unicodedata
 from collections.abc import Mapping
 from typing import Annotated, Any, Self
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field
 
-Finite = Annotated[float, Field(allow_inf_nan=False)]
-Positive = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
-NonNegative = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
+
+def _number(value: Any, what: str = "a number") -> Any:
+    """A physical quantity is a YAML number: `true` is not 1 kg, and `"60"` (quoted) is text,
+    not 60 (pydantic's lax mode would take both)."""
+    if isinstance(value, bool | np.bool_):
+        raise ValueError(f"expected {what}, not a boolean")
+    if isinstance(value, str):
+        try:
+            float(value)
+        except ValueError:
+            raise ValueError(f"expected {what}, not text") from None
+        raise ValueError(f"expected {what}, not text: write it without quotes")
+    return value
+
+
+def _integer(value: Any) -> Any:
+    """A count or an index is a YAML number too; 3.0 is taken as 3 (a value computed by a
+    sweep), 3.5 is refused by pydantic."""
+    value = _number(value, "an integer")
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    return value
+
+
+def control_characters(text: str) -> str:
+    """The control characters (NUL, newline, escape, ...) in `text`, escaped and comma
+    separated; empty when there are none."""
+    found = dict.fromkeys(ch for ch in text if unicodedata.category(ch) == "Cc")
+    return ", ".join(escaped(ch) for ch in found)
+
+
+def escaped(text: str) -> str:
+    """`text` with its control characters written as escapes (`\\x1b`), safe to print on a
+    terminal."""
+    return "".join(
+        (ch.encode("unicode_escape").decode() if unicodedata.category(ch) == "Cc" else ch)
+        for ch in text
+    )
+
+
+def _file_name(value: str) -> str:
+    if bad := control_characters(value):
+        raise ValueError(f"cannot hold control characters ({bad}): it names a file or directory")
+    return value
+
+
+#: A float that must be given as a number (not a boolean, not text); constrain it further
+#: with `Annotated[Real, Field(...)]`.
+Real = Annotated[float, BeforeValidator(_number)]
+#: An integer that must be given as a number (3 or 3.0, not `true` or `"3"`).
+Integer = Annotated[int, BeforeValidator(_integer)]
+Finite = Annotated[Real, Field(allow_inf_nan=False)]
+Positive = Annotated[Real, Field(gt=0.0, allow_inf_nan=False)]
+NonNegative = Annotated[Real, Field(ge=0.0, allow_inf_nan=False)]
+#: A file a config names (relative to the file it is written in), or a name used for a file or
+#: directory (an experiment's run directory): no control characters.
+FileName = Annotated[str, AfterValidator(_file_name)]
 Vec3 = tuple[Finite, Finite, Finite]
 Vec6 = tuple[Finite, Finite, Finite, Finite, Finite, Finite]
 PositiveVec6 = tuple[Positive, Positive, Positive, Positive, Positive, Positive]

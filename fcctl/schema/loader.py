@@ -22,8 +22,12 @@ from pydantic import BaseModel, ValidationError
 from ruamel.yaml import YAML
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.error import MarkedYAMLError, YAMLError
+from ruamel.yaml.reader import ReaderError
 
 from fcctl.errors import ConfigError, Location, Problem
+from fcctl.schema import bounds
+from fcctl.schema.bounds import BoundedComposer, LimitExceeded, format_bytes
+from fcctl.schema.fields import control_characters, escaped
 from fcctl.schema.shipped import find_file, find_shipped, shipped_configs, similar_names
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
@@ -157,12 +161,13 @@ def _is_field_name(key: str) -> bool:
 
 
 def _dotted(keys: Iterable[str | int]) -> str:
-    return ".".join(str(k) for k in keys)
+    return ".".join(escaped(str(k)) for k in keys)  # a key may hold a control character
 
 
 def _yaml() -> YAML:
     yaml = YAML(typ="rt")
     yaml.allow_duplicate_keys = False
+    yaml.Composer = BoundedComposer  # counts the document with aliases expanded (bounds.LIMITS)
     return yaml
 
 
@@ -170,25 +175,18 @@ def read_yaml(path: str | Path, *, chain: tuple[Path, ...] = ()) -> YamlDocument
     """Parse a YAML file; missing files and syntax errors become a located ConfigError.
 
     A top-level `extends: PATH` (relative to the file) loads that file first and merges this
-    one over it; each value keeps the location of the file it was written in.
+    one over it; each value keeps the location of the file it was written in. Each file is
+    held to `bounds.LIMITS` (size, values with aliases expanded, nesting), and a file name with a
+    control character is refused before it is looked up.
     """
     source = str(path)
+    if bad := control_characters(source):
+        raise ConfigError.single(
+            escaped(source), f"the file name holds control characters ({bad}): rename the file"
+        )
     if not chain and not Path(path).exists() and (shipped := find_shipped(path)) is not None:
         path, source = shipped, str(shipped)  # a shipped config by name, from any directory
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        if chain or Path(path).is_absolute():
-            raise ConfigError.single(source, "no such file") from None
-        hint = similar_names(path)
-        also = f"; shipped configs like it: {', '.join(hint)}" if hint else ""
-        raise ConfigError.single(
-            source, f"no such file, nor a shipped config (`fcctl configs` lists them){also}"
-        ) from None
-    except IsADirectoryError:
-        raise ConfigError.single(source, "is a directory, expected a YAML file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError.single(source, f"cannot read: {exc}") from None
+    text = _read_text(Path(path), source, chain)
     doc = parse_yaml(text, source)
     doc.tag(doc.data, source)
     if "extends" not in doc.data:
@@ -198,6 +196,14 @@ def read_yaml(path: str | Path, *, chain: tuple[Path, ...] = ()) -> YamlDocument
     if not isinstance(base_name, str):
         raise ConfigError.single(
             source, "extends: expected a file name", "extends", line + 1, col + 1
+        )
+    if bad := control_characters(base_name):
+        raise ConfigError.single(
+            source,
+            f"extends: the file name holds control characters ({bad})",
+            "extends",
+            line + 1,
+            col + 1,
         )
     # Relative to this file, or a shipped name: `extends: paper/point_surface.yaml` anywhere.
     found = find_file(base_name, Path(path).resolve().parent)
@@ -218,30 +224,136 @@ def read_yaml(path: str | Path, *, chain: tuple[Path, ...] = ()) -> YamlDocument
     return base
 
 
-def parse_yaml(text: str, source: str) -> YamlDocument:
-    """Parse YAML text; `source` names it in messages."""
+def _read_text(path: Path, source: str, chain: tuple[Path, ...]) -> str:
+    """The text of a config file, read no further than `LIMITS.file_bytes` (a device or a
+    pipe that never ends is refused as soon as it passes the limit)."""
+    limit = bounds.LIMITS.file_bytes
     try:
-        if _memo.get() is None:
-            data = _yaml().load(text)
-        else:  # a private copy each time: overrides and merges change the tree in place
-            data = _tree_copy(read_once(("yaml", source, text), lambda: _yaml().load(text)))
+        with path.open("rb") as stream:
+            data = stream.read(limit + 1)
+    except FileNotFoundError:
+        if chain or path.is_absolute():
+            raise ConfigError.single(source, "no such file") from None
+        hint = similar_names(path)
+        also = f"; shipped configs like it: {', '.join(hint)}" if hint else ""
+        raise ConfigError.single(
+            source, f"no such file, nor a shipped config (`fcctl configs` lists them){also}"
+        ) from None
+    except IsADirectoryError:
+        raise ConfigError.single(source, "is a directory, expected a YAML file") from None
+    except OSError as exc:
+        raise ConfigError.single(source, f"cannot read: {exc.strerror or exc}") from None
+    if len(data) > limit:
+        raise ConfigError.single(
+            source,
+            f"larger than {format_bytes(limit)}, the size limit of a config file: not a config",
+        )
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        before = data[: exc.start]
+        line = before.count(b"\n") + 1
+        column = len(before) - (before.rfind(b"\n") + 1) + 1
+        raise ConfigError.single(
+            source,
+            f"not UTF-8 text (byte 0x{data[exc.start]:02x}): a config is a text file",
+            line=line,
+            column=column,
+        ) from None
+
+
+def parse_yaml(text: str, source: str) -> YamlDocument:
+    """Parse YAML text; `source` names it in messages.
+
+    Raises:
+        ConfigError: the text is not YAML, is beyond `bounds.LIMITS`, is empty, or is not one
+            mapping; located at the line that shows it.
+    """
+    if _memo.get() is None:
+        data = _load(text, source)
+    else:  # a private copy each time: overrides and merges change the tree in place
+        data = _tree_copy(read_once(("yaml", source, text), lambda: _load(text, source)))
+    if data is None:
+        raise ConfigError.single(source, _empty(text), line=1, column=1)
+    if not isinstance(data, CommentedMap):
+        line, column = _first_content(text)
+        if isinstance(data, CommentedSeq):
+            what = "a list"
+        else:
+            shown = repr(data) if len(repr(data)) <= 40 else f"{repr(data)[:37]}..."
+            what = f"a single value ({shown})"
+        raise ConfigError.single(
+            source,
+            f"the document is {what}; expected a mapping of keys to values (`key: value` lines)",
+            line=line,
+            column=column,
+        )
+    return YamlDocument(source, data)
+
+
+def _load(text: str, source: str, *, key: str = "", positions: bool = True) -> Any:
+    """YAML text as ruamel's tree (an alias is the same object as its anchor, not a copy),
+    held to `bounds.LIMITS`. Every problem is a ConfigError at `source` (and its line and column
+    when `positions`), about `key`."""
+    limit = bounds.LIMITS.file_bytes
+    if len(text) > limit:
+        raise ConfigError.single(
+            source, f"longer than {format_bytes(limit)}, the size limit of a config", key
+        )
+    try:
+        return _yaml().load(text)
+    except LimitExceeded as exc:
+        message, line, column = exc.message, exc.line, exc.column
     except MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         problem = " ".join(str(p) for p in (exc.context, exc.problem) if p) or str(exc)
+        if "expected a single document" in problem:
+            problem = "a second document starts here; a config is one YAML document"
+        message = f"YAML syntax: {problem}"
         line = mark.line + 1 if mark is not None else None
         column = mark.column + 1 if mark is not None else None
-        raise ConfigError.single(
-            source, f"YAML syntax: {problem}", line=line, column=column
-        ) from None
-    except YAMLError as exc:
-        raise ConfigError.single(source, f"YAML: {exc}") from None
-    if data is None:
-        data = CommentedMap()
-    if not isinstance(data, CommentedMap):
-        raise ConfigError.single(
-            source, "the document must be a mapping of sections", line=1, column=1
+    except ReaderError as exc:
+        position = exc.position if isinstance(exc.position, int) else 0
+        line = text.count("\n", 0, position) + 1
+        column = position - (text.rfind("\n", 0, position) + 1) + 1
+        message = (
+            f"YAML text cannot hold the control character U+{exc.character:04X}; write it "
+            "escaped in a double-quoted string if it is meant"
         )
-    return YamlDocument(source, data)
+    except YAMLError as exc:
+        message, line, column = f"YAML: {exc}", None, None
+    if not positions:
+        line = column = None
+    raise ConfigError.single(source, message, key, line, column) from None
+
+
+def _content_lines(text: str) -> Iterator[tuple[int, str]]:
+    """(1-based number, line) of the lines that are neither blank nor comments nor `---`."""
+    for number, line in enumerate(text.splitlines(), 1):
+        stripped = line.strip()
+        if stripped and not stripped.startswith("#") and stripped not in ("---", "..."):
+            yield number, line
+
+
+def _empty(text: str) -> str:
+    """Why a document that parsed to nothing is empty, for its message."""
+    expected = "expected a mapping of keys to values (`key: value` lines)"
+    if next(_content_lines(text), None) is not None:
+        return f"the document is null; {expected}"
+    if not text.strip():
+        return f"the file is empty; {expected}"
+    return f"the file is empty (only comments); {expected}"
+
+
+def _first_content(text: str) -> tuple[int, int]:
+    """Line and column of the document's first value."""
+    for number, line in _content_lines(text):
+        stripped = line.lstrip()
+        column = len(line) - len(stripped) + 1
+        if stripped.startswith("--- "):
+            column += 4
+        return number, column
+    return 1, 1
 
 
 def _tree_copy(node: Any) -> Any:
@@ -274,10 +386,7 @@ def apply_overrides(doc: YamlDocument, overrides: Sequence[str]) -> None:
         key = key.strip()
         if not sep or not key:
             raise ConfigError([Problem(where, "", "expected PATH=VALUE, e.g. seed=3")])
-        try:
-            value = _yaml().load(io.StringIO(raw)) if raw.strip() else None
-        except YAMLError as exc:
-            raise ConfigError([Problem(where, key, f"value is not valid YAML: {exc}")]) from None
+        value = _load(raw, where.source, key=key, positions=False) if raw.strip() else None
         _set_path(doc, key, value, where)
 
 

@@ -15,7 +15,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
-from fcctl.schema import Finite, Model, NonNegative, Positive, PositiveVec6, Vec3
+from fcctl.schema import Finite, Integer, Model, NonNegative, Positive, PositiveVec6, Vec3
 
 AXES = ("x", "y", "z", "α", "β", "γ")
 LOAD_UNITS = ("N", "N", "N", "N m", "N m", "N m")
@@ -28,7 +28,7 @@ class MeasurementUnitsSpec(Model):
     measurable range is `count` × one unit's range (§5: two units give ±2 mm, ±2°).
     """
 
-    count: Annotated[int, Field(ge=1, le=10)] = Field(
+    count: Annotated[Integer, Field(ge=1, le=10)] = Field(
         2, description="units in series; measurable range = count × range"
     )
     range: PositiveVec6 = Field(
@@ -78,7 +78,7 @@ class PatternSpec(Model):
     angles_deg: tuple[Finite, ...] = Field(
         min_length=1, description="θ of each spring of a ring in the yz-plane [deg], from y to z"
     )
-    rings: Literal[1, 2] = Field(
+    rings: Annotated[Integer, Field(ge=1, le=2)] = Field(
         2, description="2: one ring on each side of the moving flange, at x = -h and x = +h"
     )
     ring_offset: NonNegative = Field(
@@ -183,7 +183,7 @@ class TaskSpec(Model):
         (0.0, 0.0, 0.0), description="torque the robot exerts on the object, sensor axes [N m]"
     )
     lever_arm: Vec3 = Field(description="d = ˢp_a: sensor centre to tcp, sensor frame [m]")
-    margin: Annotated[float, Field(ge=0.0, lt=1.0)] = Field(
+    margin: Annotated[Finite, Field(ge=0.0, lt=1.0)] = Field(
         0.2, description="fraction of the range kept free: loads may use up to (1 - margin)"
     )
 
