@@ -1,7 +1,6 @@
 """Command-line interface: parse, call one library function, map exceptions to exit codes.
 
-Exit codes: 0 success, 2 bad input (with file:line:col for YAML), 1 failed or interrupted run,
-130 interrupted by Ctrl-C before a run started (while loading).
+Exit codes: 0 success, 2 bad input (with file:line:col for YAML), 1 failed or interrupted run.
 Heavy modules (pinocchio, matplotlib, dask) are imported inside the commands that need
 them, so that `fcctl --help` and `fcctl validate` answer quickly.
 
@@ -203,11 +202,6 @@ def _fail(code: int, message: str, problems: list[str] | None = None) -> NoRetur
     _exit(code, message)
 
 
-#: Exit code of a command stopped by Ctrl-C outside a run (while loading its input): the
-#: shell's 128 + SIGINT, as Typer gives it.
-INTERRUPTED_EXIT = 130
-
-
 def guarded(action: Callable[[], T]) -> T:
     """Run `action`, turning fcctl's exceptions into messages and exit codes (and, with
     --json, an error document on stdout)."""
@@ -220,8 +214,6 @@ def guarded(action: Callable[[], T]) -> T:
         _fail(1, f"run failed: {exc}", [str(exc)])
     except FcctlError as exc:
         _fail(1, f"error: {exc}", [str(exc)])
-    except KeyboardInterrupt:  # Ctrl-C while loading (a run turns SIGINT into RunInterrupted)
-        _fail(INTERRUPTED_EXIT, "interrupted by SIGINT")
 
 
 def _check_out(path: Path, option: str = "--out", **kwargs: bool) -> None:

@@ -6,9 +6,20 @@ The library never prints and never exits; `fcctl.cli` maps these to messages and
 
 from __future__ import annotations
 
+import unicodedata
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
+
+
+def escaped(text: str) -> str:
+    """`text` with its control characters (NUL, newline, escape, ...) written as escapes
+    (`\\x1b`): what a message quotes from a file or a command line cannot drive the terminal
+    it is printed on."""
+    return "".join(
+        (ch.encode("unicode_escape").decode() if unicodedata.category(ch) == "Cc" else ch)
+        for ch in text
+    )
 
 
 @dataclass(frozen=True)
@@ -35,7 +46,7 @@ class Problem:
 
     def __str__(self) -> str:
         where = f"{self.path}: " if self.path else ""
-        return f"{self.location}: {where}{self.message}"
+        return escaped(f"{self.location}: {where}{self.message}")  # one line, printable
 
 
 class FcctlError(Exception):

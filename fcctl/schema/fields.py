@@ -15,6 +15,8 @@ from typing import Annotated, Any, Self
 import numpy as np
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field
 
+from fcctl.errors import escaped
+
 
 def _number(value: Any, what: str = "a number") -> Any:
     """A physical quantity is a YAML number: `true` is not 1 kg, and `"60"` (quoted) is text,
@@ -46,18 +48,25 @@ def control_characters(text: str) -> str:
     return ", ".join(escaped(ch) for ch in found)
 
 
-def escaped(text: str) -> str:
-    """`text` with its control characters written as escapes (`\\x1b`), safe to print on a
-    terminal."""
-    return "".join(
-        (ch.encode("unicode_escape").decode() if unicodedata.category(ch) == "Cc" else ch)
-        for ch in text
-    )
+#: The longest file name (one part of a path) and path the file systems fcctl runs on take.
+NAME_MAX, PATH_MAX = 255, 4096
+
+
+def file_name_problem(value: str) -> str | None:
+    """Why `value` cannot name a file (control characters, a part or the whole too long for
+    the file system); None if it can."""
+    if bad := control_characters(value):
+        return f"cannot hold control characters ({bad}): it names a file or directory"
+    if len(value.encode("utf-8", "surrogateescape")) > PATH_MAX:
+        return f"a path longer than {PATH_MAX} bytes: no file system takes it"
+    if any(len(part.encode("utf-8", "surrogateescape")) > NAME_MAX for part in value.split("/")):
+        return f"a file name longer than {NAME_MAX} bytes: no file system takes it"
+    return None
 
 
 def _file_name(value: str) -> str:
-    if bad := control_characters(value):
-        raise ValueError(f"cannot hold control characters ({bad}): it names a file or directory")
+    if (problem := file_name_problem(value)) is not None:
+        raise ValueError(problem)
     return value
 
 

@@ -27,8 +27,14 @@ from ruamel.yaml.reader import ReaderError
 from fcctl.errors import ConfigError, Location, Problem
 from fcctl.schema import bounds
 from fcctl.schema.bounds import BoundedComposer, LimitExceeded, format_bytes
-from fcctl.schema.fields import control_characters, escaped
-from fcctl.schema.shipped import find_file, find_shipped, shipped_configs, similar_names
+from fcctl.schema.fields import file_name_problem
+from fcctl.schema.shipped import (
+    expanded,
+    find_file,
+    find_shipped,
+    shipped_configs,
+    similar_names,
+)
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
 T = TypeVar("T")
@@ -161,7 +167,7 @@ def _is_field_name(key: str) -> bool:
 
 
 def _dotted(keys: Iterable[str | int]) -> str:
-    return ".".join(escaped(str(k)) for k in keys)  # a key may hold a control character
+    return ".".join(str(k) for k in keys)
 
 
 def _yaml() -> YAML:
@@ -180,10 +186,8 @@ def read_yaml(path: str | Path, *, chain: tuple[Path, ...] = ()) -> YamlDocument
     control character is refused before it is looked up.
     """
     source = str(path)
-    if bad := control_characters(source):
-        raise ConfigError.single(
-            escaped(source), f"the file name holds control characters ({bad}): rename the file"
-        )
+    if (problem := file_name_problem(source)) is not None:
+        raise ConfigError.single(source, problem)
     if not chain and not Path(path).exists() and (shipped := find_shipped(path)) is not None:
         path, source = shipped, str(shipped)  # a shipped config by name, from any directory
     text = _read_text(Path(path), source, chain)
@@ -197,14 +201,8 @@ def read_yaml(path: str | Path, *, chain: tuple[Path, ...] = ()) -> YamlDocument
         raise ConfigError.single(
             source, "extends: expected a file name", "extends", line + 1, col + 1
         )
-    if bad := control_characters(base_name):
-        raise ConfigError.single(
-            source,
-            f"extends: the file name holds control characters ({bad})",
-            "extends",
-            line + 1,
-            col + 1,
-        )
+    if (problem := file_name_problem(base_name)) is not None:
+        raise ConfigError.single(source, f"extends: {problem}", "extends", line + 1, col + 1)
     # Relative to this file, or a shipped name: `extends: paper/point_surface.yaml` anywhere.
     found = find_file(base_name, Path(path).resolve().parent)
     base_path = (found or Path(path).resolve().parent / base_name).resolve()
@@ -501,7 +499,7 @@ def resolve_file(doc: YamlDocument, value: str, path: PathKey) -> Path:
     found = find_file(value, here)
     if found is not None:
         return found.resolve()
-    candidate = Path(value).expanduser()
+    candidate = expanded(value)
     options = (
         [candidate]
         if candidate.is_absolute()

@@ -130,12 +130,29 @@ def find_shipped(name: str | Path) -> Path | None:
 def find_file(value: str | Path, here: Path) -> Path | None:
     """The file a config names: `value` itself when absolute, else relative to `here` (the
     directory of the file it is written in), else the shipped config of that name."""
-    candidate = Path(value).expanduser()
+    candidate = expanded(value)
     if candidate.is_absolute():
-        return candidate if candidate.is_file() else None
-    if (here / candidate).is_file():
+        return candidate if _is_file(candidate) else None
+    if _is_file(here / candidate):
         return here / candidate
     return find_shipped(candidate)
+
+
+def expanded(value: str | Path) -> Path:
+    """`value` as a path with `~` expanded (left as it is for a `~user` of no user)."""
+    try:
+        return Path(value).expanduser()
+    except RuntimeError:
+        return Path(value)
+
+
+def _is_file(path: Path) -> bool:
+    """`path.is_file()`, False also where the file system refuses to look (a directory that
+    may not be read, a name too long)."""
+    try:
+        return path.is_file()
+    except (OSError, ValueError):
+        return False
 
 
 def similar_names(name: str | Path, count: int = 3) -> list[str]:
