@@ -40,7 +40,7 @@ def _segment(config: ExperimentConfig) -> tuple[int, str]:
 
 def _whole_multiple(value: float, step: float) -> bool:
     ratio = value / step
-    return abs(ratio - round(ratio)) <= 1e-6
+    return math.isfinite(ratio) and abs(ratio - round(ratio)) <= 1e-6
 
 
 def latency_within_segment(config: ExperimentConfig) -> list[CrossFieldProblem]:
@@ -60,6 +60,26 @@ def latency_within_segment(config: ExperimentConfig) -> list[CrossFieldProblem]:
             "would run out of trajectory",
         )
     ]
+
+
+#: The longest predictive segment [cycles]: the paper's is 8; a segment of 10⁴ cycles (100 s
+#: at 10 ms) is no prediction any more, and each cycle's segment is computed in full.
+MAX_SEGMENT_CYCLES = 10_000
+
+
+def segment_within_limit(config: ExperimentConfig) -> list[CrossFieldProblem]:
+    """The predictive segment is at most `MAX_SEGMENT_CYCLES` long: the controller computes
+    every knot of it every cycle, so an absurd horizon (a typo, or horizon_time_constants of a
+    servo bandwidth near zero) would make each cycle take forever."""
+    horizon, segment = _segment(config)
+    if horizon <= MAX_SEGMENT_CYCLES:
+        return []
+    given = (
+        "horizon_cycles"
+        if config.interface.horizon_time_constants is None
+        else ("horizon_time_constants")
+    )
+    return [(f"interface.{given}", f"{segment} is longer than {MAX_SEGMENT_CYCLES} cycles")]
 
 
 def late_packets_within_segment(config: ExperimentConfig) -> list[CrossFieldProblem]:
@@ -340,6 +360,7 @@ def _rotated_z(rotvec: np.ndarray) -> np.ndarray:
 
 #: Every check, in the order of their messages.
 CROSS_FIELD_CHECKS: tuple[Callable[[ExperimentConfig], list[CrossFieldProblem]], ...] = (
+    segment_within_limit,
     latency_within_segment,
     late_packets_within_segment,
     packets_within_run,

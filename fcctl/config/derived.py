@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -21,6 +22,8 @@ def horizon_from_time_constants(config: ExperimentConfig) -> int | None:
     if interface.horizon_time_constants is None:
         return None
     cycles = interface.horizon_time_constants * servo_time_constant(config) / interface.period
+    if not cycles < sys.maxsize:  # an absurd bandwidth or period: no overflow, a huge segment
+        return sys.maxsize
     return max(1, math.ceil(cycles - 1e-9))
 
 
@@ -37,7 +40,12 @@ def resolve_derived(config: ExperimentConfig) -> ExperimentConfig:
 
 
 def interface_cycles(config: ExperimentConfig) -> int:
-    """Number of interface cycles of the run (the last one may be shorter)."""
-    steps = round(config.task.duration / config.plant.step)
-    ratio = max(1, round(config.interface.period / config.plant.step))
-    return -(-steps // ratio)
+    """Number of interface cycles of the run (the last one may be shorter); `sys.maxsize` for
+    absurd durations and steps (which the memory budget refuses) instead of an overflow."""
+    steps, ratio = (
+        config.task.duration / config.plant.step,
+        config.interface.period / config.plant.step,
+    )
+    if not (steps < sys.maxsize and ratio < sys.maxsize):
+        return sys.maxsize
+    return -(-round(steps) // max(1, round(ratio)))

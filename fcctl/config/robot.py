@@ -28,7 +28,9 @@ class ServoConfig(Model):
 class RobotConfig(Model):
     """The arm: a URDF, where its flange is, and how it follows commands."""
 
-    urdf: FileName = Field("robots/kr210_r2700.urdf", description="URDF path (relative: to the config)")
+    urdf: FileName = Field(
+        "robots/kr210_r2700.urdf", description="URDF path (relative: to the config)"
+    )
     flange_frame: str = "flange"
     base_pose: PoseConfig = PoseConfig()
     mode: Literal["servo", "ideal"] = Field(

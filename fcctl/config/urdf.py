@@ -131,8 +131,7 @@ class _Reader:
             name = _required(attributes, "name", "<link>", line, column)
             if name in self.link_lines:
                 raise UrdfError(
-                    f"a second link named {name!r} (the first is on line "
-                    f"{self.link_lines[name]})",
+                    f"a second link named {name!r} (the first is on line {self.link_lines[name]})",
                     line,
                     column,
                 )

@@ -11,7 +11,7 @@ pointing from the robot flange towards the tool. Springs are parallel to x. 6-ve
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated
 
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 

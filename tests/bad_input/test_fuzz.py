@@ -1,4 +1,4 @@
-"""Property-based fuzzing of every command that reads YAML: a located error or success, nothing else.
+"""Property-based fuzzing of the commands that read YAML: a located error or success, no other.
 
 Each example takes a shipped file of one kind (an experiment for simulate and validate, a
 sweep, a comparison, a sensor design spec), mutates one leaf or key (wrong types, NaN, inf,

@@ -30,7 +30,8 @@ CASES = [
         argv=("validate", "exp.yaml"),
         files={"exp.yaml": _robot("arm.urdf"), "arm.urdf": URDF.replace("</joint>", "")},
         exit_code=2,
-        message=r"exp\.yaml:3:9: robot\.urdf: not XML: mismatched tag \(.*arm\.urdf:11:3\)",  # at </robot>
+        # at </robot>, where the unclosed <joint> shows
+        message=r"exp\.yaml:3:9: robot\.urdf: not XML: mismatched tag \(.*arm\.urdf:11:3\)",
     ),
     Case(
         id="references-urdf-not-a-urdf",

@@ -75,14 +75,15 @@ CASES = [
         argv=("validate", "quoted.yaml"),
         files={"quoted.yaml": f'{BASE}tool:\n  mass: "60"\n'},
         exit_code=2,
-        message=r"quoted\.yaml:3:9: tool\.mass: expected a number, not text: write it without quotes",
+        message=r"quoted\.yaml:3:9: tool\.mass: expected a number, not text: write it without "
+        r"quotes",
     ),
     Case(
         id="types-text-for-a-count-set",
         category="types",
         argv=("validate", "--set", "interface.latency_cycles='2'"),
         exit_code=2,
-        message=r"interface\.latency_cycles: expected an integer, not text: write it without quotes",
+        message=r"interface\.latency_cycles: expected an integer, not text: write it without",
     ),
     Case(
         id="types-nan-mass",

@@ -10,7 +10,8 @@ from tests.bad_input.harness import Case, params, run_case
 from tests.bad_input.inputs import BASE, COMPARE, SWEEP
 
 #: What a run refused for its memory says, with the estimate.
-MEMORY = r"task\.duration: a stage of .* s needs about [\d.e+]+ [KMGT]iB of memory .*beyond the budget"
+MEMORY = r"task\.duration: a stage of .* s needs about [\d.e+]+ [KMGT]iB of memory .*beyond the"
+MEMORY += " budget"
 
 CASES = [
     Case(

@@ -42,9 +42,7 @@ CASES = [
         id="yaml-billion-laughs-in-a-list-field",
         category="yaml",
         argv=("validate", "laughs.yaml"),
-        files={
-            "laughs.yaml": f"{BASE}interface:\n  packets:\n    lost: {laughs(indent='    ')}\n"
-        },
+        files={"laughs.yaml": f"{BASE}interface:\n  packets:\n    lost: {laughs(indent='    ')}\n"},
         exit_code=2,
         message=rf"laughs\.yaml:\d+:\d+: {EXPANDS}",
         timeout=20,
