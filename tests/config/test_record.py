@@ -9,7 +9,6 @@ from pathlib import Path
 import pytest
 
 from fcctl.config import load_experiment
-from fcctl.config.models import ExperimentConfig
 from fcctl.config.record import WRITE_FACTOR, memory_budget, record_size
 from fcctl.config.urdf import UrdfError, read_urdf
 from fcctl.errors import ConfigError
