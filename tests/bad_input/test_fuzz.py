@@ -34,6 +34,7 @@ from fcctl.schema.copying import copy_shipped
 from fcctl.schema.shipped import shipped_configs
 from fcctl.sensor_design.files import design_from_file
 from fcctl.sweeps import load_sweep
+from tests.config.test_mutations import key_paths
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -94,18 +95,6 @@ def _plain(text: str) -> Any:
     return YAML(typ="safe", pure=True).load(text)
 
 
-def leaves(data: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
-    """Key paths of every value (containers too: a whole section can be replaced)."""
-    found = [prefix] if prefix else []
-    if isinstance(data, dict):
-        for key, value in data.items():
-            found += leaves(value, (*prefix, key))
-    elif isinstance(data, list):
-        for index, value in enumerate(data):
-            found += leaves(value, (*prefix, index))
-    return found
-
-
 def mutate(data: Any, path: tuple[Any, ...], how: str, junk: Any) -> Any:
     """`data` with the value at `path` replaced by `junk`, its key deleted or renamed."""
     parent = data
@@ -129,7 +118,7 @@ def mutated_file(draw: st.DrawFn, kind: str) -> tuple[str, str]:
     `fcctl init` copies a shipped file: references become shipped names)."""
     name = draw(st.sampled_from(shipped(kind)))
     data = _plain(_copy_text(name))
-    path = draw(st.sampled_from(leaves(data)))
+    path = draw(st.sampled_from(key_paths(data)))
     how = draw(st.sampled_from(("replace", "replace", "replace", "delete", "rename")))
     junk = draw(st.sampled_from(JUNK))
     return name, dump_yaml(mutate(data, path, how, junk))
@@ -197,7 +186,7 @@ def _override_value(value: Any) -> str:
 @fuzz(40)
 @given(
     path=st.sampled_from(
-        [".".join(map(str, p)) for p in leaves(_plain(_copy_text("paper/point_surface.yaml")))]
+        [".".join(map(str, p)) for p in key_paths(_plain(_copy_text("paper/point_surface.yaml")))]
     ),
     junk=st.sampled_from(JUNK),
 )

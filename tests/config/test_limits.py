@@ -162,19 +162,22 @@ def _slow_chain(tmp_path: Path, files: int) -> Path:
     return tmp_path / "c0.yaml"
 
 
-def test_ctrl_c_while_loading_ends_the_command_with_one_line(tmp_path: Path) -> None:
-    """SIGINT to `fcctl validate` in the middle of parsing: the CLI's convention for a
-    command stopped outside a run (exit 1, `interrupted by SIGINT`), at once, no traceback."""
-    config = _slow_chain(tmp_path, 12)
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    process = subprocess.Popen(
+def _validate_in_background(config: Path) -> subprocess.Popen[str]:
+    """`fcctl validate CONFIG` started in a real process of this checkout."""
+    return subprocess.Popen(
         [sys.executable, "-m", "fcctl", "validate", str(config)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        env=env,
-        cwd=tmp_path,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+        cwd=config.parent,
     )
+
+
+def test_ctrl_c_while_loading_ends_the_command_with_one_line(tmp_path: Path) -> None:
+    """SIGINT to `fcctl validate` in the middle of parsing: the CLI's convention for a
+    command stopped outside a run (exit 1, `interrupted by SIGINT`), at once, no traceback."""
+    process = _validate_in_background(_slow_chain(tmp_path, 12))
     time.sleep(2.0)  # start-up (~0.5 s), then inside the parser of the chain's files
     assert process.poll() is None, "the load ended before the signal: make the chain longer"
     sent = time.perf_counter()
@@ -189,14 +192,7 @@ def test_ctrl_c_while_loading_ends_the_command_with_one_line(tmp_path: Path) -> 
 def test_ctrl_c_while_waiting_for_a_pipe_ends_the_command(tmp_path: Path) -> None:
     fifo = tmp_path / "pipe.yaml"
     os.mkfifo(fifo)  # no writer: open() waits
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    process = subprocess.Popen(
-        [sys.executable, "-m", "fcctl", "validate", str(fifo)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-    )
+    process = _validate_in_background(fifo)
     time.sleep(1.5)
     assert process.poll() is None
     process.send_signal(signal.SIGINT)

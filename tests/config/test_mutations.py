@@ -28,14 +28,15 @@ SHIPPED = sorted(p for p in CONFIGS.rglob("*.yaml") if "sensors" not in p.parts)
 LOCATED = re.compile(r"^(/|--set ).+?(:\d+:\d+)?: ")
 
 
-def _paths(node: Any, prefix: tuple = ()) -> list[tuple]:
+def key_paths(node: Any, prefix: tuple = ()) -> list[tuple]:
+    """The key path of every value of a plain YAML tree, containers included."""
     out = [prefix] if prefix else []
     if isinstance(node, dict):
         for k, v in node.items():
-            out += _paths(v, (*prefix, k))
+            out += key_paths(v, (*prefix, k))
     elif isinstance(node, list):
         for i, v in enumerate(node):
-            out += _paths(v, (*prefix, i))
+            out += key_paths(v, (*prefix, i))
     return out
 
 
@@ -57,7 +58,7 @@ WRONG_VALUES = st.one_of(
 def mutations(draw: st.DrawFn) -> tuple[Path, str]:
     path = draw(st.sampled_from(SHIPPED))
     data = _load(path)
-    keys = _paths(data)
+    keys = key_paths(data)
     target = draw(st.sampled_from(keys))
     parent = data
     for k in target[:-1]:

@@ -55,13 +55,19 @@ def test_a_urdf_the_arm_model_could_not_use_is_refused_at_its_line(
     assert info.value.line == line
 
 
-def test_urdf_problems_are_located_at_the_robot_urdf_line(tmp_path: Path) -> None:
-    (tmp_path / "arm.urdf").write_text("<robot><link name='a'/></robot")
-    config = tmp_path / "exp.yaml"
-    config.write_text(f"{BASE}robot:\n  urdf: arm.urdf\n")
+def _problem(config: Path, text: str) -> str:
+    """The one problem of loading the experiment `text` written to `config`."""
+    config.write_text(text)
     with pytest.raises(ConfigError) as info:
         load_experiment(config)
     (problem,) = info.value.problems
+    return str(problem)
+
+
+def test_urdf_problems_are_located_at_the_robot_urdf_line(tmp_path: Path) -> None:
+    (tmp_path / "arm.urdf").write_text("<robot><link name='a'/></robot")
+    config = tmp_path / "exp.yaml"
+    problem = _problem(config, f"{BASE}robot:\n  urdf: arm.urdf\n")
     assert str(problem).startswith(f"{config}:3:9: robot.urdf: not XML: ")
     assert str(problem).endswith(f"({tmp_path / 'arm.urdf'}:1:24)")  # at </robot
 
@@ -87,10 +93,7 @@ def test_the_budget_comes_from_the_environment(monkeypatch: pytest.MonkeyPatch) 
 
 def test_a_huge_duration_is_refused_with_the_estimate(tmp_path: Path) -> None:
     config = tmp_path / "long.yaml"
-    config.write_text(f"{BASE}task:\n  duration: 1.0e9\n")
-    with pytest.raises(ConfigError) as info:
-        load_experiment(config)
-    (problem,) = info.value.problems
+    problem = _problem(config, f"{BASE}task:\n  duration: 1.0e9\n")
     assert str(problem).startswith(f"{config}:3:13: task.duration: a stage of 1e+09 s needs")
     # 10¹² plant steps of 304 bytes alone are 276 TiB
     assert "× 1e+12 plant steps" in str(problem) and "TiB" in str(problem)
