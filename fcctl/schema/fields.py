@@ -18,24 +18,24 @@ from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Fie
 from fcctl.errors import escaped
 
 
-def _number(value: Any, what: str = "a number") -> Any:
+def _number(value: Any, what: str = "a valid number") -> Any:
     """A physical quantity is a YAML number: `true` is not 1 kg, and `"60"` (quoted) is text,
     not 60 (pydantic's lax mode would take both)."""
     if isinstance(value, bool | np.bool_):
-        raise ValueError(f"expected {what}, not a boolean")
+        raise ValueError(f"Input should be {what}, not a boolean")
     if isinstance(value, str):
         try:
             float(value)
         except ValueError:
-            raise ValueError(f"expected {what}, not text") from None
-        raise ValueError(f"expected {what}, not text: write it without quotes")
+            raise ValueError(f"Input should be {what}, not text") from None
+        raise ValueError(f"Input should be {what}, not text: write it without quotes")
     return value
 
 
 def _integer(value: Any) -> Any:
     """A count or an index is a YAML number too; 3.0 is taken as 3 (a value computed by a
     sweep), 3.5 is refused by pydantic."""
-    value = _number(value, "an integer")
+    value = _number(value, "a valid integer")
     if isinstance(value, numbers.Integral):
         return int(value)
     return value

@@ -9,7 +9,7 @@ import pytest
 from tests.bad_input.harness import Case, params, run_case
 from tests.bad_input.inputs import BASE, SWEEP
 
-BOOLEAN = r"expected a number, not a boolean \(got True\)"
+BOOLEAN = r"Input should be a valid number, not a boolean \(got True\)"
 
 CASES = [
     Case(
@@ -32,7 +32,7 @@ CASES = [
         category="types",
         argv=("simulate", "--set", "task.duration=yes", "--out", "run"),
         exit_code=2,
-        message=r"--set task\.duration=yes: task\.duration: expected a number, not text",
+        message=r"--set task\.duration=yes: task\.duration: Input should be a valid number, not text",
     ),
     Case(
         id="types-boolean-in-a-vector",
@@ -40,7 +40,7 @@ CASES = [
         argv=("validate", "vector.yaml"),
         files={"vector.yaml": f"{BASE}tool:\n  center_of_mass: [0.0, false, 0.1]\n"},
         exit_code=2,
-        message=r"vector\.yaml:3:25: tool\.center_of_mass\.1: expected a number, not a boolean",
+        message=r"vector\.yaml:3:25: tool\.center_of_mass\.1: Input should be a valid number, not a boolean",
     ),
     Case(
         id="types-boolean-seed",
@@ -48,7 +48,7 @@ CASES = [
         argv=("validate", "seed.yaml"),
         files={"seed.yaml": f"{BASE}seed: true\n"},
         exit_code=2,
-        message=r"seed\.yaml:2:7: seed: expected an integer, not a boolean",
+        message=r"seed\.yaml:2:7: seed: Input should be a valid integer, not a boolean",
     ),
     Case(
         id="types-boolean-count-design-sensor",
@@ -56,7 +56,7 @@ CASES = [
         argv=("design-sensor", "spec.yaml", "--out", "out"),
         files={"spec.yaml": "extends: sensors/large_scale_2x3\nmeasurement_units: {count: true}\n"},
         exit_code=2,
-        message=r"spec\.yaml:2:28: measurement_units\.count: expected an integer, not a boolean",
+        message=r"spec\.yaml:2:28: measurement_units\.count: Input should be a valid integer, not a boolean",
     ),
     Case(
         id="types-boolean-in-a-named-sensor-design",
@@ -67,7 +67,7 @@ CASES = [
             "spec.yaml": "extends: sensors/large_scale_2x3\nmeasurement_units: {count: true}\n",
         },
         exit_code=2,
-        message=r"spec\.yaml:2:28: measurement_units\.count: expected an integer",
+        message=r"spec\.yaml:2:28: measurement_units\.count: Input should be a valid integer",
     ),
     Case(
         id="types-quoted-number",
@@ -75,7 +75,7 @@ CASES = [
         argv=("validate", "quoted.yaml"),
         files={"quoted.yaml": f'{BASE}tool:\n  mass: "60"\n'},
         exit_code=2,
-        message=r"quoted\.yaml:3:9: tool\.mass: expected a number, not text: write it without "
+        message=r"quoted\.yaml:3:9: tool\.mass: Input should be a valid number, not text: write it without "
         r"quotes",
     ),
     Case(
@@ -83,7 +83,7 @@ CASES = [
         category="types",
         argv=("validate", "--set", "interface.latency_cycles='2'"),
         exit_code=2,
-        message=r"interface\.latency_cycles: expected an integer, not text: write it without",
+        message=r"interface\.latency_cycles: Input should be a valid integer, not text: write it without",
     ),
     Case(
         id="types-nan-mass",
@@ -114,7 +114,7 @@ CASES = [
         argv=("sweep", "sweep.yaml", "--out", "out"),
         files={"sweep.yaml": SWEEP.replace("{task.duration: 0.5}", "{tool.mass: true}")},
         exit_code=2,
-        message=r"sweep\.yaml:3:\d+: tool\.mass: expected a number, not a boolean",
+        message=r"sweep\.yaml:3:\d+: tool\.mass: Input should be a valid number, not a boolean",
     ),
     Case(
         id="types-boolean-set-on-a-sweep",
@@ -122,7 +122,7 @@ CASES = [
         argv=("sweep", "sweep.yaml", "--out", "out", "--set", "sensor.latency=true"),
         files={"sweep.yaml": SWEEP},
         exit_code=2,
-        message=r"sensor\.latency: expected a number, not a boolean",
+        message=r"sensor\.latency: Input should be a valid number, not a boolean",
     ),
 ]
 

@@ -129,12 +129,24 @@ def test_an_empty_or_non_mapping_document_is_one_located_problem(
 @pytest.mark.parametrize(
     ("override", "message"),
     [
-        ("tool.mass=true", "tool.mass: expected a number, not a boolean (got True)"),
-        ("tool.mass='60'", "tool.mass: expected a number, not text: write it without quotes"),
-        ("seed=false", "seed: expected an integer, not a boolean (got False)"),
-        ("interface.packets.lost=[1, true]", "interface.packets.lost.1: expected an integer"),
-        ("controller.direct.phase_margin=true", "phase_margin: expected a number, not a boolean"),
-        ("sensor.bias=[0, 0, 0, 0, yes, 0]", "sensor.bias.4: expected a number, not text"),
+        ("tool.mass=true", "tool.mass: Input should be a valid number, not a boolean (got True)"),
+        (
+            "tool.mass='60'",
+            "tool.mass: Input should be a valid number, not text: write it without quotes",
+        ),
+        ("seed=false", "seed: Input should be a valid integer, not a boolean (got False)"),
+        (
+            "interface.packets.lost=[1, true]",
+            "interface.packets.lost.1: Input should be a valid integer",
+        ),
+        (
+            "controller.direct.phase_margin=true",
+            "phase_margin: Input should be a valid number, not a boolean",
+        ),
+        (
+            "sensor.bias=[0, 0, 0, 0, yes, 0]",
+            "sensor.bias.4: Input should be a valid number, not text",
+        ),
     ],
 )
 def test_a_number_is_given_as_a_number(override: str, message: str) -> None:

@@ -53,7 +53,7 @@ def test_wrong_type_is_located_at_the_value(point_surface_path: Path, tmp_path: 
     line = next(i for i, s in enumerate(text.splitlines(), 1) if "mass: sixty" in s)
     (msg,) = _errors(text, tmp_path)
     assert msg.startswith(f"{tmp_path / 'bad.yaml'}:{line}:9: tool.mass: ")
-    assert "expected a number" in msg and "'sixty'" in msg
+    assert "Input should be a valid number" in msg and "'sixty'" in msg
 
 
 def test_unknown_key_is_located_at_the_key(point_surface_path: Path, tmp_path: Path) -> None:
@@ -219,7 +219,7 @@ def test_inherited_value_is_located_in_the_file_it_was_written_in(tmp_path: Path
     messages = sorted(str(p) for p in info.value.problems)
     line = next(i for i, s in enumerate(base.read_text().splitlines(), 1) if "mass: -60.0" in s)
     assert messages[0].startswith(f"{base}:{line}:9: tool.mass: Input should be greater than 0")
-    assert messages[1].startswith(f"{derived}:3:7: seed: expected an integer, not text")
+    assert messages[1].startswith(f"{derived}:3:7: seed: Input should be a valid integer, not text")
     circular = tmp_path / "loop.yaml"
     circular.write_text("extends: loop.yaml\n")
     with pytest.raises(ConfigError, match="circular"):

@@ -106,7 +106,7 @@ def test_result_with_a_bad_entry_is_located(tmp_path: Path) -> None:
     with pytest.raises(ConfigError) as info:
         stiffness_from_design_file(path)
     assert str(info.value) == (
-        f"{path}:7:19: stiffness_matrix.5.5: expected a number, not text (got 'one')"
+        f"{path}:7:19: stiffness_matrix.5.5: Input should be a valid number, not text (got 'one')"
     )
 
 
