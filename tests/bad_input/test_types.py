@@ -32,7 +32,8 @@ CASES = [
         category="types",
         argv=("simulate", "--set", "task.duration=yes", "--out", "run"),
         exit_code=2,
-        message=r"--set task\.duration=yes: task\.duration: Input should be a valid number, not text",
+        message=r"--set task\.duration=yes: task\.duration: Input should be a valid number, not "
+        r"text",
     ),
     Case(
         id="types-boolean-in-a-vector",
@@ -40,7 +41,8 @@ CASES = [
         argv=("validate", "vector.yaml"),
         files={"vector.yaml": f"{BASE}tool:\n  center_of_mass: [0.0, false, 0.1]\n"},
         exit_code=2,
-        message=r"vector\.yaml:3:25: tool\.center_of_mass\.1: Input should be a valid number, not a boolean",
+        message=r"vector\.yaml:3:25: tool\.center_of_mass\.1: Input should be a valid number, "
+        r"not a boolean",
     ),
     Case(
         id="types-boolean-seed",
@@ -56,7 +58,8 @@ CASES = [
         argv=("design-sensor", "spec.yaml", "--out", "out"),
         files={"spec.yaml": "extends: sensors/large_scale_2x3\nmeasurement_units: {count: true}\n"},
         exit_code=2,
-        message=r"spec\.yaml:2:28: measurement_units\.count: Input should be a valid integer, not a boolean",
+        message=r"spec\.yaml:2:28: measurement_units\.count: Input should be a valid integer, "
+        r"not a boolean",
     ),
     Case(
         id="types-boolean-in-a-named-sensor-design",
@@ -75,15 +78,16 @@ CASES = [
         argv=("validate", "quoted.yaml"),
         files={"quoted.yaml": f'{BASE}tool:\n  mass: "60"\n'},
         exit_code=2,
-        message=r"quoted\.yaml:3:9: tool\.mass: Input should be a valid number, not text: write it without "
-        r"quotes",
+        message=r"quoted\.yaml:3:9: tool\.mass: Input should be a valid number, not text: "
+        r"write it without quotes",
     ),
     Case(
         id="types-text-for-a-count-set",
         category="types",
         argv=("validate", "--set", "interface.latency_cycles='2'"),
         exit_code=2,
-        message=r"interface\.latency_cycles: Input should be a valid integer, not text: write it without",
+        message=r"interface\.latency_cycles: Input should be a valid integer, not text: write "
+        r"it without quotes",
     ),
     Case(
         id="types-nan-mass",
