@@ -26,7 +26,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from fcctl.schema import Model
+from fcctl.schema import Finite, Model
 from fcctl.sweeps.spec import (
     MAX_RUNS,
     DottedPath,
@@ -94,7 +94,7 @@ class FiguresSpec(Model):
     time_series_variants: list[str] | None = Field(
         None, description="the variants drawn in the time series; default: all"
     )
-    time_window: tuple[float, float] | None = Field(
+    time_window: tuple[Finite, Finite] | None = Field(
         None, description="time range of the time series [s]; default: the whole run"
     )
     tradeoff: tuple[str, str] | None = Field(
