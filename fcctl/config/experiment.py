@@ -44,7 +44,8 @@ class ExperimentConfig(Model):
     @field_validator("name")
     @classmethod
     def _file_name(cls, value: str) -> str:
-        # Run directories and figures are named after it: it must stay one file name in runs/.
+        # Run directories and figures are named after it: it must stay one file name in runs/
+        # (FileName has refused control characters already).
         problem = None
         if not value:
             problem = "is empty"
@@ -52,8 +53,6 @@ class ExperimentConfig(Model):
             problem = f"{value!r} is not a file name"
         elif "/" in value or "\\" in value:
             problem = "holds a path separator ('/' or '\\'); give a plain name, not a path"
-        elif bad := next((c for c in value if ord(c) < 32 or ord(c) == 127), None):
-            problem = f"holds the control character {bad!r}"
         elif (size := len(value.encode("utf-8", "surrogateescape"))) > NAME_MAX_BYTES:
             problem = f"is {size} bytes long; at most {NAME_MAX_BYTES} are allowed"
         if problem is not None:

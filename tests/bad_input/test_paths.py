@@ -42,20 +42,24 @@ BAD_NAMES = (
     ("with-a-backslash", "'a\\b'", "holds a path separator"),
     ("dot-dot", "'..'", r"'\.\.' is not a file name"),
     ("empty", "''", "is empty"),
-    ("too-long", LONG, "is 300 bytes long; at most 200 are allowed"),
-    ("control-character", '"run\\x07bell"', r"holds the control character '\\x07'"),
+    ("too-long", "n" * 230, "is 230 bytes long; at most 200 are allowed"),
+)
+#: Names that are no file name anywhere, refused as every file name a config gives is.
+BAD_FILE_NAMES = (
+    ("beyond-the-file-system", LONG, "a file name longer than 255 bytes: no file system takes it"),
+    ("control-character", '"run\\x07bell"', r"cannot hold control characters \(\\x07\)"),
 )
 
 
-def _name_case(case: str, name_yaml: str, problem: str) -> Case:
+def _name_case(case: str, name_yaml: str, problem: str, *, run_name: bool = True) -> Case:
+    prefix = "names the run directory and its figures, but " if run_name else ""
     return Case(
         id=f"paths-name-{case}",
         category="paths",
         argv=("simulate", "exp.yaml", *SHORT),
         files={"exp.yaml": f"extends: paper/point_surface\nname: {name_yaml}\n"},
         exit_code=2,
-        message=rf"^error: exp\.yaml:2:7: name: names the run directory and its figures, but "
-        rf"{problem}",
+        message=rf"^error: exp\.yaml:2:7: name: {prefix}{problem}",
     )
 
 
@@ -155,6 +159,7 @@ CASES = [
     ),
     # -- the experiment's name, which names runs/NAME-TIME and the figures
     *(_name_case(*row) for row in BAD_NAMES),
+    *(_name_case(*row, run_name=False) for row in BAD_FILE_NAMES),
     Case(
         id="paths-name-set-on-the-command-line",
         category="paths",
