@@ -76,6 +76,22 @@ DRIVER = textwrap.dedent(
         on_call("fcctl.experiment.run_dir", "write_json", 2)
     elif phase == "plotting":
         on_call("fcctl.directories", "plot_directory", 1)
+    elif phase == "mid-figure":  # half of the third file is written, then the signal
+        import io
+        import matplotlib.figure
+        original_savefig = matplotlib.figure.Figure.savefig
+        saved = 0
+        def savefig(self, fname, *args, **kwargs):
+            global saved
+            saved += 1
+            if saved == 3:
+                whole = io.BytesIO()
+                original_savefig(self, whole, *args, **kwargs)
+                with open(fname, "wb") as stream:
+                    stream.write(whole.getvalue()[: len(whole.getvalue()) // 2])
+                signal.raise_signal(sig)
+            return original_savefig(self, fname, *args, **kwargs)
+        matplotlib.figure.Figure.savefig = savefig
     else:
         raise SystemExit(f"unknown phase {phase}")
 
@@ -181,4 +197,19 @@ def test_while_plotting_the_complete_run_stays_complete(signame: str, tmp_path: 
     assert _summary(out)["status"] == "complete"
     assert set(STAGES) <= _entries(out)
     assert not list(out.glob("*.png"))  # stopped before the first figure
+    _no_temporaries(out)
+
+
+@pytest.mark.parametrize("signame", SIGNALS)
+def test_while_a_figure_is_written_the_written_ones_stay_and_no_half_file(
+    signame: str, tmp_path: Path
+) -> None:
+    out = tmp_path / "run"
+    _ends_interrupted(_run("mid-figure", signame, out), signame)
+    assert _summary(out)["status"] == "complete"
+    figures = sorted(p.name for p in out.glob("*.p[nd][gf]"))
+    assert len(figures) == 2 and {Path(f).suffix for f in figures} == {".png", ".pdf"}
+    for path in out.glob("*.p[nd][gf]"):  # each whole: PNG and PDF end as their formats end
+        data = path.read_bytes()
+        assert data.endswith(b"%%EOF\n") if path.suffix == ".pdf" else b"IEND" in data[-12:]
     _no_temporaries(out)

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from fcctl.errors import ConfigError
+from fcctl.files import replacing
 
 FORMATS = ("png", "pdf")
 PNG_DPI = 150
@@ -30,7 +31,9 @@ def on_figure_saved(listener: Callable[[Path], None]) -> Iterator[None]:
 def save_figure(figure: Any, stem: Path, *, note: str | None = None) -> list[Path]:
     """Write `figure` as `stem.png` and `stem.pdf`; returns the files, PNG first.
 
-    The PDF carries no creation date, so the same logs give the same file. A `note` (what
+    Each file is written next to its place and renamed into it, so that a figure whose
+    writing is stopped (Ctrl-C, a full disk) leaves the previous file or none, never half of
+    one. The PDF carries no creation date, so the same logs give the same file. A `note` (what
     the figure lacks, e.g. an incomplete run) goes into the files' metadata too: the PNG's
     Description, the PDF's Subject.
 
@@ -41,14 +44,15 @@ def save_figure(figure: Any, stem: Path, *, note: str | None = None) -> list[Pat
     for fmt in FORMATS:
         path = stem.with_name(f"{stem.name}.{fmt}")
         try:
-            figure.savefig(
-                path,
-                format=fmt,
-                dpi=PNG_DPI,
-                bbox_inches="tight",
-                pad_inches=0.05,
-                metadata=_metadata(fmt, note),
-            )
+            with replacing(path) as tmp:  # a figure stopped mid-write leaves no half a file
+                figure.savefig(
+                    tmp,
+                    format=fmt,
+                    dpi=PNG_DPI,
+                    bbox_inches="tight",
+                    pad_inches=0.05,
+                    metadata=_metadata(fmt, note),
+                )
         except OSError as exc:
             raise ConfigError.single(str(path), f"cannot write the figure: {exc}") from None
         written.append(path)
