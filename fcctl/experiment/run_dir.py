@@ -258,7 +258,7 @@ def simulate(
     with holding(out):  # while held, another command sees the run is in progress
         try:
             try:
-                (out / CONFIG).write_text(resolved_yaml(config), encoding="utf-8")
+                write_atomic(out / CONFIG, resolved_yaml(config))
                 write_json(out / SUMMARY, summary)
             except OSError as exc:
                 raise ConfigError.single(

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from fcctl.errors import ConfigError
+from fcctl.files import replacing
 from fcctl.plots.style import new_figure
 from fcctl.sensor_design.model import SensorDesign
 from fcctl.sensor_design.spec import AXES
@@ -38,7 +39,8 @@ def write_layout_figure(design: SensorDesign, out_dir: Path) -> Path:
     """
     path = Path(out_dir) / LAYOUT_FILE
     try:
-        layout_figure(design).savefig(path, dpi=LAYOUT_DPI)
+        with replacing(path) as tmp:  # never half a file, as every figure
+            layout_figure(design).savefig(tmp, format="png", dpi=LAYOUT_DPI)
     except OSError as exc:
         raise ConfigError.single(str(out_dir), f"cannot write the design: {exc}") from None
     return path

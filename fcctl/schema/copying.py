@@ -16,6 +16,7 @@ from typing import Any
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
 
 from fcctl.errors import ConfigError
+from fcctl.files import write_atomic
 from fcctl.schema.loader import PathKey, YamlDocument, _yaml, read_yaml
 from fcctl.schema.shipped import find_shipped, shipped_configs, similar_names
 
@@ -59,7 +60,7 @@ def copy_shipped(
         _rename_references(doc, doc.data)
         text = _header(shipped_name, merged=False) + _dump(doc.data)
     directory.mkdir(parents=True, exist_ok=True)
-    target.write_text(text, encoding="utf-8")
+    write_atomic(target, text)
     return target
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, field_validator
 
 from fcctl.errors import ConfigError, Problem
+from fcctl.files import write_atomic
 from fcctl.schema import (
     Matrix6,
     PositiveVec6,
@@ -222,7 +223,7 @@ def write_design(design: SensorDesign, out_dir: str | Path, source: str) -> Writ
     text = sensor_file_text(design, source)
     try:
         out.mkdir(parents=True, exist_ok=True)
-        sensor_file.write_text(text, encoding="utf-8")
+        write_atomic(sensor_file, text)
     except OSError as exc:
         raise ConfigError.single(str(out), f"cannot write the design: {exc}") from None
     return WrittenDesign(design, design_table(design), sensor_file)
