@@ -44,12 +44,14 @@ def test_the_model_itself_reports_every_problem_with_its_field() -> None:
 #: The config layers, each with the fcctl packages it may import (itself included), from the
 #: bottom up: the shared field types and YAML loading, the sensor design of paper §5 (its spec
 #: is a config format), the experiment configs (which may name a design file, and size a run's
-#: record from the signal table, `fcctl.signals` with the status values it imports).
+#: record from the signal table, `fcctl.signals` with the status values it imports). Each
+#: may write its files through `fcctl.files` (atomic writes; it imports no fcctl module).
 CONFIG_LAYERS = {
-    "fcctl.schema": ("fcctl.errors", "fcctl.schema"),
-    "fcctl.sensor_design": ("fcctl.errors", "fcctl.schema", "fcctl.sensor_design"),
+    "fcctl.schema": ("fcctl.errors", "fcctl.files", "fcctl.schema"),
+    "fcctl.sensor_design": ("fcctl.errors", "fcctl.files", "fcctl.schema", "fcctl.sensor_design"),
     "fcctl.config": (
         "fcctl.errors",
+        "fcctl.files",
         "fcctl.signals",
         "fcctl.status",
         "fcctl.schema",
@@ -76,12 +78,12 @@ def _within(module: str, packages: tuple[str, ...]) -> bool:
 
 def test_the_config_package_imports_nothing_above_it() -> None:
     """fcctl.config depends on fcctl.schema, fcctl.sensor_design (a design file an experiment
-    names), fcctl.signals (the size of a run's record) and fcctl.errors only: no control, and
-    not the design's figure or report."""
+    names), fcctl.signals (the size of a run's record), fcctl.files and fcctl.errors only: no
+    control, and not the design's figure or report."""
     modules = _loaded_modules("fcctl.config", "fcctl.config.models")
     above = [m for m in modules if m not in ("fcctl", "fcctl.errors", "fcctl.config")]
     allowed = ("fcctl.config.", "fcctl.schema", "fcctl.sensor_design", "fcctl.signals")
-    allowed += ("fcctl.status",)
+    allowed += ("fcctl.status", "fcctl.files")
     assert all(m.startswith(allowed) for m in above), above
     assert "fcctl.sensor_design.figure" not in modules
     assert "fcctl.sensor_design.report" not in modules
