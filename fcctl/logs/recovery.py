@@ -26,13 +26,12 @@ from typing import Any
 
 from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader
-from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import TypesysError
 
 from fcctl.logs.errors import LogError
 from fcctl.logs.topics import JOINT_STATE
 from fcctl.logs.types import typestore
-from fcctl.logs.writer import PARTIAL_SUFFIX, custom_data, definition, staged_bag
+from fcctl.logs.writer import PARTIAL_SUFFIX, BagWriter, custom_data, definition, staged_bag
 from fcctl.status import KILLED
 
 __all__ = ["PartialLog", "RecoveredLog", "partial_logs", "read_partial", "recover_bag"]
@@ -165,10 +164,9 @@ def recover_bag(
             joint_state: Any = store.deserialize_cdr(data, JOINT_STATE)
             joint_names = list(joint_state.name)
     custom = custom_data(stage, KILLED, message, plant_decimation, joint_names)
-    definitions = {}
     for topic, msgtype in read.channels.values():
         try:
-            definitions[msgtype] = definition(msgtype)
+            definition(msgtype)
         except TypesysError:
             raise LogError(
                 f"{partial.mcap}: {topic} has the message type {msgtype!r}, which is not one "
@@ -176,16 +174,14 @@ def recover_bag(
             ) from None
     with (
         staged_bag(directory, name) as bag,
-        Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer,
+        BagWriter(bag) as writer,
     ):
         for key, value in custom.items():
             writer.set_custom_data(key, value)
-        connections = {}
-        for channel_id, (topic, msgtype) in read.channels.items():
-            msgdef, rihs01 = definitions[msgtype]
-            connections[channel_id] = writer.add_connection(
-                topic, msgtype, msgdef=msgdef, rihs01=rihs01
-            )
+        connections = {
+            channel_id: writer.add_topic(topic, msgtype)
+            for channel_id, (topic, msgtype) in read.channels.items()
+        }
         for channel_id, stamp, data in messages:
             writer.write(connections[channel_id], stamp, data)
     return RecoveredLog(directory / name, counts, messages[-1][1] / 1e9, read.stopped)

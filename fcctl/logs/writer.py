@@ -26,6 +26,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 
 from fcctl.logs.cdr import EncodedMessages
@@ -47,6 +55,7 @@ from fcctl.logs.types import typestore
 from fcctl.signals import CONTROLLER, OPTIONAL_GROUPS, PLANT, PLANT_RATE, SIGNALS, TIME, Signal
 
 if TYPE_CHECKING:
+    from rosbags.interfaces import Connection
     from rosbags.typesys.store import Typestore
 
     from fcctl.signals import StageRecord
@@ -196,15 +205,10 @@ def _write_bag(bag: Path, encoded: Sequence[_EncodedTopic], custom_data: dict[st
     # Stable sort of sorted runs: equal stamps keep topic order, each topic its own order.
     order = np.argsort(stamps, kind="stable")
 
-    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+    with BagWriter(bag) as writer:
         for key, value in custom_data.items():
             writer.set_custom_data(key, value)
-        connections = []
-        for e in encoded:
-            msgdef, rihs01 = definition(e.topic.msgtype)
-            connections.append(
-                writer.add_connection(e.topic.name, e.topic.msgtype, msgdef=msgdef, rihs01=rihs01)
-            )
+        connections = [writer.add_topic(e.topic.name, e.topic.msgtype) for e in encoded]
         ordered = [connections[i] for i in topic_index[order].tolist()]
         write = writer.write
         with _gc_paused():
@@ -216,6 +220,70 @@ def _write_bag(bag: Path, encoded: Sequence[_EncodedTopic], custom_data: dict[st
                 strict=True,
             ):
                 write(connection, stamp, data[start:end])
+
+
+#: ``ros_distro`` of metadata.yaml: the ROS 2 distribution whose bag format the logs are in
+#: (rosbag2 metadata version 9 with type description hashes, read by ``ros2 bag`` from Jazzy
+#: on; Humble's cannot read version 9). rosbags itself writes ``rosbags`` there.
+ROS_DISTRO = "jazzy"
+
+#: Topics published once for late subscribers (transient-local durability, like tf2's static
+#: broadcaster and robot_state_publisher); every other topic is volatile.
+LATCHED_TOPICS = frozenset({"/tf_static", "/robot_description"})
+
+# What ``ros2 bag record`` stores for a publisher with rclcpp's default QoS: the history is not
+# visible to a subscriber (unknown, 0), and unset durations show as "infinite".
+_INFINITE = QosTime(sec=9223372036, nsec=854775807)
+
+
+def offered_qos(topic: str) -> list[Qos]:
+    """The QoS profile list of a topic's ``offered_qos_profiles`` (one publisher): reliable,
+    volatile, or transient-local for `LATCHED_TOPICS`, as ``ros2 bag record`` would have
+    stored it, so that ``ros2 bag play`` publishes the topic with that durability."""
+    latched = topic in LATCHED_TOPICS
+    durability = QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE
+    return [
+        Qos(
+            history=QosHistory.UNKNOWN,
+            depth=0,
+            reliability=QosReliability.RELIABLE,
+            durability=durability,
+            deadline=_INFINITE,
+            lifespan=_INFINITE,
+            liveliness=QosLiveliness.AUTOMATIC,
+            liveliness_lease_duration=_INFINITE,
+            avoid_ros_namespace_conventions=False,
+        )
+    ]
+
+
+class BagWriter(Writer):
+    """The rosbags writer as fcctl writes a stage bag (and its recovery): rosbag2 version 9,
+    MCAP storage, each topic with its message definition, RIHS01 hash and QoS
+    (`offered_qos`), and ``ros_distro`` `ROS_DISTRO` in metadata.yaml.
+
+    This is the one place the bag's metadata is made beyond what rosbags writes by itself.
+    """
+
+    def __init__(self, path: Path) -> None:
+        super().__init__(path, version=9, storage_plugin=StoragePlugin.MCAP)
+
+    def add_topic(self, topic: str, msgtype: str) -> Connection:
+        """Add the connection of `topic` with fcctl's definition of `msgtype` and its QoS."""
+        msgdef, rihs01 = definition(msgtype)
+        return self.add_connection(
+            topic, msgtype, msgdef=msgdef, rihs01=rihs01, offered_qos_profiles=offered_qos(topic)
+        )
+
+    def close(self) -> None:
+        """Finish the bag, then set ``ros_distro`` in metadata.yaml (rosbags writes its own
+        name there; the line is replaced, nothing else of the file changes)."""
+        super().close()
+        text = self.metapath.read_text(encoding="utf-8")
+        line = "  ros_distro: rosbags\n"
+        if text.count(line) != 1:
+            raise WriterError(f"{self.metapath}: no single ros_distro line to fill in")
+        self.metapath.write_text(text.replace(line, f"  ros_distro: {ROS_DISTRO}\n"), "utf-8")
 
 
 @contextmanager
