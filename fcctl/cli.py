@@ -465,6 +465,78 @@ def recover_command(
     out.say(f"{run_dir}: {recovery.message or 'nothing to recover (its process was not killed)'}")
 
 
+@app.command("animate")
+def animate_command(
+    run_dir: Annotated[Path, typer.Argument(help="Run directory written by `fcctl simulate`.")],
+    out: Annotated[
+        Path, typer.Option("--out", "-o", help="The animation: a .gif, or a .mp4 (needs ffmpeg).")
+    ],
+    stage: Annotated[
+        str | None,
+        typer.Option(
+            help="The stage to animate (none, 4.2, 4.3, 4.4); default: the last complete one."
+        ),
+    ] = None,
+    fps: Annotated[float, typer.Option(help="Frames per second (at most 120).")] = 15.0,
+    exaggerate: Annotated[
+        float, typer.Option(help="Factor K of the sensor deflection shown by the tool copy.")
+    ] = 100.0,
+    allow_incomplete: Annotated[
+        bool,
+        typer.Option(
+            "--allow-incomplete",
+            help="Animate a stage of a run that is not complete (a stage failed, interrupted, "
+            "killed or not run). Without it such a run exits 1, as with `fcctl plot`.",
+        ),
+    ] = False,
+    quiet: QuietOption = False,
+    verbose: VerboseOption = False,
+) -> None:
+    """Write a 3D animation of one stage of a run from its log: the arm, the tool, a copy of
+    the tool turned by K times the sensor deflection, the contact force, the surface, with the
+    time and δ in a corner (docs/animate.md).
+    """
+    import time
+
+    from fcctl.plots.animate import animate_run
+
+    output = _output(quiet, verbose)
+    _check_animation_out(out)
+    start = time.perf_counter()
+    animation = guarded(
+        lambda: animate_run(
+            run_dir,
+            out,
+            stage=stage,
+            fps=fps,
+            factor=exaggerate,
+            allow_incomplete=allow_incomplete,
+        )
+    )
+    width, height = animation.size
+    output.say(
+        f"wrote {animation.path} (stage {animation.stage}, {animation.frames} frames, "
+        f"{width} x {height})"
+    )
+    output.detail(f"animated in {time.perf_counter() - start:.2f} s")
+    if animation.incomplete:
+        output.note(f"note: {run_dir}: incomplete run: {'; '.join(animation.incomplete)}")
+
+
+def _check_animation_out(out: Path) -> None:
+    """Refuse an --out that cannot become the animation file (exit 2, one line), before any
+    work: a directory, an unknown suffix, an MP4 without encoder, or a place where no file can
+    be written (`fcctl.directories.check_output` on the file's directory)."""
+    import os
+
+    from fcctl.plots.animate import check_encoder
+
+    if os.path.isdir(out):  # os.path: False for a name too long to look up (refused below)
+        _fail(2, f"error: {out}: --out: is a directory; name a .gif or .mp4 file")
+    guarded(lambda: check_encoder(out))
+    _check_out(out.parent if os.path.lexists(out) else out, "--out", busy_ok=True)
+
+
 @app.command("design-sensor")
 def design_sensor(
     spec: Annotated[

@@ -51,6 +51,9 @@ SUFFIXES = {".gif": "gif", ".mp4": "mp4"}
 #: Defaults of `fcctl animate`: frames per second and the exaggeration of the deflection.
 DEFAULT_FPS = 15
 DEFAULT_EXAGGERATION = 100.0
+#: Bounds: frames per second, and frames of one animation (a GIF is built in memory).
+MAX_FPS = 120
+MAX_FRAMES = 3600
 #: Figure size [in] and resolution [dpi]: 800 x 400 pixels.
 FIGURE_SIZE = (8.0, 4.0)
 DPI = 100
@@ -532,6 +535,7 @@ def write_animation(geometry: StageGeometry, title: str, out: Path, fps: float) 
     check_encoder(out)
     scene = _Scene(geometry, title)
     try:
+        out.parent.mkdir(parents=True, exist_ok=True)
         with replacing(out) as tmp:
             write = _write_gif if fmt == "gif" else _write_mp4
             size = write(scene, len(geometry.times), tmp, fps)
@@ -633,13 +637,20 @@ def animate_run(
     """
     run_dir, out = Path(run_dir), Path(out)
     check_encoder(out)
-    if not np.isfinite(fps) or fps <= 0:
-        raise AnimationError.single(str(fps), "must be a positive number", path="--fps")
+    if not 0 < fps <= MAX_FPS:  # NaN too
+        raise AnimationError.single("--fps", f"must be in (0, {MAX_FPS}], got {fps:g}")
     if not np.isfinite(factor):
-        raise AnimationError.single(str(factor), "must be a finite number", path="--exaggerate")
+        raise AnimationError.single("--exaggerate", f"must be a finite number, got {factor:g}")
     chosen = choose_stage(run_dir, stage, allow_incomplete=allow_incomplete)
     config = run_config(run_dir)
     geometry = stage_geometry(chosen.record, config, fps=fps, factor=factor)
+    if len(geometry.times) > MAX_FRAMES:
+        raise AnimationError.single(
+            "--fps",
+            f"{len(geometry.times)} frames for stage {chosen.stage} "
+            f"({geometry.times[-1]:.1f} s) at {fps:g} per second; at most {MAX_FRAMES}: "
+            "lower --fps",
+        )
     status = "" if chosen.status == COMPLETE else f" ({chosen.status})"
     title = f"{config.name}: stage {chosen.stage}{status}"
     size = write_animation(geometry, title, out, fps)
