@@ -56,7 +56,7 @@ def test_package_xml_is_a_valid_format_3_interface_package() -> None:
     assert re.fullmatch(r"\d+\.\d+\.\d+", package.version)
     assert package.maintainers and package.maintainers[0].email
     assert package.licenses == ["MIT"]
-    assert [d.name for d in package.buildtool_depends][0] == "ament_cmake"
+    assert next(d.name for d in package.buildtool_depends) == "ament_cmake"
     assert "rosidl_default_generators" in {d.name for d in package.build_depends}
     assert "rosidl_default_runtime" in {d.name for d in package.exec_depends}
     assert [g.name for g in package.member_of_groups] == ["rosidl_interface_packages"]

@@ -385,9 +385,10 @@ class _Scene:
             for key, width in (("surface", 1.2), ("hub", 1.0)):
                 self._add(name, key, not g.moving_object, color=COLORS["object"], linewidth=width)
             if name == "overview":
-                round_ = {"solid_capstyle": "round"}
-                self._add(name, "arm_upper", color=COLORS["arm"], linewidth=7, **round_)
-                self._add(name, "arm_wrist", color=COLORS["wrist"], linewidth=5, **round_)
+                for key, color, width in (("arm_upper", "arm", 7), ("arm_wrist", "wrist", 5)):
+                    self._add(
+                        name, key, color=COLORS[color], linewidth=width, solid_capstyle="round"
+                    )
                 self._add(
                     name, "joints", color=COLORS["joints"], linestyle="none", marker="o",
                     markersize=3,
@@ -402,7 +403,7 @@ class _Scene:
             f"tool (grey), deflection × {g.factor:g} (red), force (green)", fontsize=8, pad=0
         )
         figure.suptitle(title, fontsize=10, y=0.99)
-        text = {"fontsize": 9, "family": "monospace", "va": "top"}
+        text: dict[str, Any] = {"fontsize": 9, "family": "monospace", "va": "top"}
         figure.text(0.01, 0.92, "t\nδ\nF\ntilt", **text)
         self.values = figure.text(0.06, 0.92, "", animated=True, **text)
         canvas = figure.canvas

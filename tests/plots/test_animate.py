@@ -3,6 +3,7 @@ is), the drawn geometry checked against the log, and the command's errors as pro
 
 from __future__ import annotations
 
+import itertools
 import math
 import shutil
 from pathlib import Path
@@ -82,7 +83,7 @@ def test_frames_change_where_the_robot_moves_and_only_there(
     assert all(np.array_equal(f[title], frames[0][title]) for f in frames)
     # The corner text (time, δ) changes in every frame.
     corner = (slice(20, 90), slice(0, 150))
-    assert all(not np.array_equal(a[corner], b[corner]) for a, b in zip(frames, frames[1:]))
+    assert all(not np.array_equal(a[corner], b[corner]) for a, b in itertools.pairwise(frames))
 
 
 def test_the_real_tool_is_where_the_log_puts_the_tcp(short_run: Path) -> None:
@@ -182,7 +183,7 @@ def test_an_incomplete_run_is_refused_unless_allowed(short_run: Path, tmp_path: 
     (run / "4.4").rename(run / "4.4.failed")
     summary = (run / "summary.json").read_text().replace('"complete"', '"failed"')
     (run / "summary.json").write_text(summary)
-    with pytest.raises(IncompleteRunError, match="stage 4.4 failed"):
+    with pytest.raises(IncompleteRunError, match=r"stage 4\.4 failed"):
         anim.animate_run(run, tmp_path / "a.gif")
     assert not (tmp_path / "a.gif").exists()
     animation = anim.animate_run(run, tmp_path / "a.gif", fps=2, allow_incomplete=True)
