@@ -78,17 +78,13 @@ def plot_directory(
         if (path / marker).is_file():
             return _plotter(path, marker, kind, module, function)(path)
     from fcctl.plots import write_run_figures
-    from fcctl.plots.run import IncompleteRunError, read_run
+    from fcctl.plots.run import read_run, require_complete
 
     if is_run_directory(path) and not held(path):  # one in progress is drawn as it is
         recover_run(path)
     run = read_run(path)
-    if run.incomplete and not allow_incomplete:
-        raise IncompleteRunError(
-            path,
-            run.incomplete,
-            "; nothing drawn (pass --allow-incomplete to draw what is there)",
-        )
+    if not allow_incomplete:
+        require_complete(run, "drawn", "draw")
     written = write_run_figures(run)
     if run.incomplete and on_incomplete is not None:
         on_incomplete(run.incomplete)

@@ -37,7 +37,7 @@ from fcctl.errors import ConfigError
 from fcctl.experiment.run_dir import CONFIG
 from fcctl.files import replacing
 from fcctl.model.arm import MountGeometry, load_arm
-from fcctl.plots.run import IncompleteRunError, read_run
+from fcctl.plots.run import read_run, require_complete
 from fcctl.plots.style import new_figure
 from fcctl.spatial import se3_from_config
 from fcctl.status import COMPLETE
@@ -319,12 +319,8 @@ def choose_stage(run_dir: Path, stage: str | None, *, allow_incomplete: bool) ->
         IncompleteRunError: the run is not complete (without `allow_incomplete`).
     """
     run = read_run(run_dir)
-    if run.incomplete and not allow_incomplete:
-        raise IncompleteRunError(
-            run_dir,
-            run.incomplete,
-            "; nothing animated (pass --allow-incomplete to animate what is there)",
-        )
+    if not allow_incomplete:
+        require_complete(run, "animated", "animate")
     logged = {log.stage: log for log in run.stages}
     if stage is None:
         complete = [log for log in run.stages if log.status == COMPLETE]

@@ -240,6 +240,19 @@ def read_run(run_dir: Path) -> RunLogs:
     return RunLogs(run_dir, name, desired_wrench, tuple(logs), tuple(incomplete))
 
 
+def require_complete(run: RunLogs, done: str, do: str) -> RunLogs:
+    """`run` if it is complete, else IncompleteRunError naming what it lacks, and that nothing
+    was `done` ("drawn") and --allow-incomplete would `do` ("draw") it anyway."""
+    if run.incomplete:
+        assert run.directory is not None
+        raise IncompleteRunError(
+            run.directory,
+            run.incomplete,
+            f"; nothing {done} (pass --allow-incomplete to {do} what is there)",
+        )
+    return run
+
+
 def _stage_note(stage: str, status: str, entry: Any) -> str:
     """``stage 4.4 failed at t = 0.03 s``: the stage, how it ended and, if known, when (for
     a killed stage: how far its recovered log goes)."""
