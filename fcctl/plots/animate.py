@@ -73,7 +73,8 @@ COLORS = {
 _BOLT_CIRCLE = 0.056
 _SCREW_ANGLES = np.arange(5) * 2 * np.pi / 5
 
-#: The force arrow's length per newton [m/N] in the overview and in the close-up.
+#: The force arrow's length per newton [m/N] in the overview and in the close-up (shorter
+#: where the stage's largest force would not fit in the view).
 _FORCE_SCALE = {"overview": 0.004, "closeup": 0.0015}
 
 
@@ -368,6 +369,11 @@ class _Scene:
         self.lines: list[tuple[Any, Any, str]] = []  # (axes, line, key) of the moving ones
         self.outlines: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         half = self._limits()
+        # The arrow's length per newton, shortened where the largest force would leave the view.
+        largest = float(np.linalg.norm(g.force, axis=1).max(initial=0.0))
+        self.force_scale = {
+            name: min(_FORCE_SCALE[name], 0.7 * half[name] / max(largest, 1e-9)) for name in half
+        }
         for name, ax in self.axes.items():
             ax.set_proj_type("ortho")
             ax.view_init(elev=18, azim=-60)
@@ -451,7 +457,7 @@ class _Scene:
         if key == "exaggerated":
             return _polyline(g.exaggerated[k])
         assert key == "force"
-        return _arrow(g.tcp[k], g.force[k] * _FORCE_SCALE[axes])
+        return _arrow(g.tcp[k], g.force[k] * self.force_scale[axes])
 
     def frame(self, k: int) -> np.ndarray:
         """Frame k as an (h, w, 4) uint8 RGBA array (a view of the canvas: copy to keep)."""
