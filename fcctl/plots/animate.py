@@ -5,7 +5,8 @@ joint origins, from forward kinematics of the logged ``/joint_states``), the sen
 (a frame with five screwdrivers around the tcp) and the object's surface with the wheel hub;
 on the right a close-up of the tool with a copy of it turned and shifted by K times the sensor
 deflection (default K = 100), so that the tilt of the paper's Fig. 5/6, about a milliradian,
-shows; in both the contact force as an arrow; in the corner the time, δ (§4.1) and the force.
+shows; in both the contact force as an arrow; in the corner the time, δ (§4.1), the force and
+the tilt.
 
 The deflection is the true one, ˢT_s' = (ʷT_s)⁻¹ ʷT_a' (ˢT_a)⁻¹ from the logged real tcp
 ``/fcctl/tcp_pose`` and the sensor frame of the logged joints (the sensor's reading adds noise
@@ -16,8 +17,9 @@ Speed: the geometry of every frame is computed in bulk first; the figure is draw
 its fixed parts, and each frame restores that background and draws only the moving artists
 into it (blitting), read back from the Agg buffer. matplotlib's PillowWriter would redraw
 the whole figure through savefig for every frame, so the frames are written here: GIF with
-Pillow (one palette, from the first frame), MP4 by piping raw frames to ffmpeg (on PATH, or
-the binary of the optional ``imageio-ffmpeg`` package: ``pip install fcctl[video]``).
+Pillow (one palette, from frames spread over the stage and the drawing's colours), MP4 by
+piping raw frames to ffmpeg (on PATH, or the binary of the optional ``imageio-ffmpeg``
+package: ``pip install fcctl[video]``).
 """
 
 from __future__ import annotations
