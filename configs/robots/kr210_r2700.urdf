@@ -18,7 +18,21 @@
   flange faces down, so that the tool hangs under it as in the paper's Fig. 1.
 -->
 <robot name="kr210_r2700_like">
-  <link name="base_link">
+  <material name="arm_orange"><color rgba="0.96 0.45 0.05 1"/></material>
+  <material name="drive_grey"><color rgba="0.25 0.25 0.27 1"/></material>
+  <material name="flange_steel"><color rgba="0.70 0.72 0.75 1"/></material>
+
+  <link name="base">
+    <visual>
+      <origin xyz="0 0 0.175" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.40" length="0.35"/></geometry>
+      <material name="drive_grey"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0.02" rpy="0 0 0"/>
+      <geometry><box size="0.90 0.90 0.04"/></geometry>
+      <material name="drive_grey"/>
+    </visual>
     <inertial>
       <origin xyz="0 0 0.175" rpy="0 0 0"/>
       <mass value="300"/>
@@ -28,13 +42,28 @@
 
   <!-- A1: rotating column, about the vertical axis -->
   <joint name="a1" type="revolute">
-    <parent link="base_link"/>
+    <parent link="base"/>
     <child link="link_1"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-3.2289" upper="3.2289" effort="12000" velocity="1.8326"/>
   </joint>
   <link name="link_1">
+    <visual>
+      <origin xyz="0 0 0.50" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.34" length="0.30"/></geometry>
+      <material name="arm_orange"/>
+    </visual>
+    <visual>
+      <origin xyz="0.20 0 0.62" rpy="0 0 0"/>
+      <geometry><box size="0.50 0.52 0.30"/></geometry>
+      <material name="arm_orange"/>
+    </visual>
+    <visual>
+      <origin xyz="0.330 0 0.675" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.22" length="0.60"/></geometry>
+      <material name="drive_grey"/>
+    </visual>
     <inertial>
       <origin xyz="0.12 0 0.45" rpy="0 0 0"/>
       <mass value="320"/>
@@ -51,6 +80,16 @@
     <limit lower="-1.2217" upper="1.9199" effort="16000" velocity="1.7628"/>
   </joint>
   <link name="link_2">
+    <visual>
+      <origin xyz="0 0 0.575" rpy="0 0 0"/>
+      <geometry><box size="0.26 0.30 1.15"/></geometry>
+      <material name="arm_orange"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 1.150" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.20" length="0.40"/></geometry>
+      <material name="drive_grey"/>
+    </visual>
     <inertial>
       <origin xyz="0 0 0.575" rpy="0 0 0"/>
       <mass value="190"/>
@@ -67,6 +106,16 @@
     <limit lower="-2.0944" upper="2.6180" effort="9000" velocity="1.8675"/>
   </joint>
   <link name="link_3">
+    <visual>
+      <origin xyz="0.16 0 0.08" rpy="0 0 0"/>
+      <geometry><box size="0.60 0.40 0.36"/></geometry>
+      <material name="arm_orange"/>
+    </visual>
+    <visual>
+      <origin xyz="0.50 0 0.115" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.16" length="0.14"/></geometry>
+      <material name="drive_grey"/>
+    </visual>
     <inertial>
       <origin xyz="0.15 0 0.10" rpy="0 0 0"/>
       <mass value="180"/>
@@ -83,6 +132,16 @@
     <limit lower="-6.1087" upper="6.1087" effort="1500" velocity="2.3736"/>
   </joint>
   <link name="link_4">
+    <visual>
+      <origin xyz="0.30 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.13" length="0.56"/></geometry>
+      <material name="arm_orange"/>
+    </visual>
+    <visual>
+      <origin xyz="0.64 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.16 0.30 0.16"/></geometry>
+      <material name="arm_orange"/>
+    </visual>
     <inertial>
       <origin xyz="0.35 0 0" rpy="0 0 0"/>
       <mass value="50"/>
@@ -99,6 +158,16 @@
     <limit lower="-2.1817" upper="2.1817" effort="1500" velocity="2.2515"/>
   </joint>
   <link name="link_5">
+    <visual>
+      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.10" length="0.30"/></geometry>
+      <material name="arm_orange"/>
+    </visual>
+    <visual>
+      <origin xyz="0.07 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.09" length="0.10"/></geometry>
+      <material name="arm_orange"/>
+    </visual>
     <inertial>
       <origin xyz="0.05 0 0" rpy="0 0 0"/>
       <mass value="25"/>
@@ -115,6 +184,11 @@
     <limit lower="-6.1087" upper="6.1087" effort="800" velocity="3.5954"/>
   </joint>
   <link name="link_6">
+    <visual>
+      <origin xyz="0.0325 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.08" length="0.065"/></geometry>
+      <material name="drive_grey"/>
+    </visual>
     <inertial>
       <origin xyz="0.03 0 0" rpy="0 0 0"/>
       <mass value="4"/>
@@ -128,5 +202,11 @@
     <child link="flange"/>
     <origin xyz="0.065 0 0" rpy="0 1.5707963267948966 0"/>
   </joint>
-  <link name="flange"/>
+  <link name="flange">
+    <visual>
+      <origin xyz="0 0 -0.005" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0875" length="0.01"/></geometry>
+      <material name="flange_steel"/>
+    </visual>
+  </link>
 </robot>
