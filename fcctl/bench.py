@@ -186,6 +186,7 @@ def run_benchmarks(runs: int = 5, startup_runs: int = STARTUP_RUNS) -> BenchResu
     start-up of whole processes, `startup_runs` of each command."""
     from fcctl.config import load_experiment
     from fcctl.experiment.runner import run_stage
+    from fcctl.experiment.scene import stage_scene
     from fcctl.logs import write_stage
 
     config = load_experiment(None).config
@@ -199,7 +200,7 @@ def run_benchmarks(runs: int = 5, startup_runs: int = STARTUP_RUNS) -> BenchResu
             cycles.append(outcome.controller_seconds)
             record = outcome.record
             start = time.perf_counter()
-            write_stage(record, Path(tmp), f"run{k}")
+            write_stage(record, Path(tmp), f"run{k}", scene=stage_scene(config, record))
             logs.append(time.perf_counter() - start)
             messages = 6 * len(record.controller_time) + 3 * len(record.plant_time)
     python = load_experiment(None, ["plant.engine=python"]).config

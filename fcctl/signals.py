@@ -27,8 +27,18 @@ import numpy as np
 
 from fcctl.status import COMPLETE
 
-#: Order of the transforms in the `tf` signal (parent, child).
-TF_CHAIN = (("world", "base"), ("base", "flange"), ("flange", "sensor"), ("sensor", "tcp"))
+#: The TF frames of the logs (docs/design.md §5): the world, the robot's base (the URDF's root
+#: link), the sensor's fixed side and its moving flange (the deflection ˢT_s' between them),
+#: the nominal tcp a (fixed to the sensor) and the real tcp a' (fixed to the moving flange),
+#: the exaggerated copy of the moving flange and its tool, and the object's contact frame.
+WORLD_FRAME, BASE_FRAME, SENSOR_FRAME, SENSOR_MOVING_FRAME, TCP_FRAME = (
+    "world",
+    "base",
+    "sensor",
+    "sensor_moving",
+    "tcp",
+)
+TCP_REAL_FRAME, EXAGGERATED_FRAME, OBJECT_FRAME = "tcp_real", "sensor_moving_exaggerated", "object"
 
 #: Rates of the signals: one sample per interface cycle T0, or per plant step.
 CONTROLLER, PLANT = "controller", "plant"
@@ -147,9 +157,6 @@ SIGNALS: tuple[Signal, ...] = (
     Signal("object_rotation_std", CONTROLLER, (), _F8, _STATE, "object_rotation_std",
            source="cycle.detection.object_rotation_std", unit="rad",
            doc="its standard deviation (root of the largest variance)"),
-    Signal("tf", CONTROLLER, (len(TF_CHAIN), 7), _F8, "/tf", "transforms.transform",
-           unit="m", doc="transforms of TF_CHAIN, each the pose of child in parent (the runner "
-           "writes the fixed links once and base → flange each cycle)"),
     # -- plant rate: written by the plant while it steps (fcctl.plant.multibody) ------------
     Signal("plant_time", PLANT, (), _F8, None, None, unit="s", doc="plant steps"),
     Signal("tcp_pose", PLANT, (7,), _F8, "/fcctl/tcp_pose", "pose", unit="m", frame="world",
@@ -157,7 +164,8 @@ SIGNALS: tuple[Signal, ...] = (
     Signal("contact_wrench_tcp", PLANT, (6,), _F8, "/fcctl/contact/wrench", "wrench",
            unit="N, N m", frame="tcp", doc="true contact wrench on the tool at the tcp"),
     Signal("deflection", PLANT, (6,), _F8, None, None, unit="m, rad", frame="sensor",
-           doc="true sensor deflection (x, y, z, α, β, γ); not logged"),
+           doc="true sensor deflection (x, y, z, α, β, γ); not a topic of its own: /tf's "
+           "sensor → sensor_moving shows it (fcctl.experiment.scene)"),
     Signal("joint_position", PLANT, (JOINTS,), _F8, "/joint_states", "position", unit="rad"),
     Signal("joint_velocity", PLANT, (JOINTS,), _F8, "/joint_states", "velocity",
            unit="rad/s"),

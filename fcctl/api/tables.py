@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from fcctl.signals import CONTROLLER, JOINTS, PLANT, SIGNALS, TF_CHAIN, TIME, Signal
+from fcctl.signals import CONTROLLER, JOINTS, PLANT, SIGNALS, TIME, Signal
 
 if TYPE_CHECKING:
     import pandas
@@ -50,7 +50,7 @@ def components(signal: Signal, joint_names: Sequence[str]) -> tuple[tuple[str, s
 
     Poses are (x, y, z [m], qx, qy, qz, qw); wrenches (fx, fy, fz [N], mx, my, mz [N m]);
     6-vectors of displacements (x, y, z [m], alpha, beta, gamma [rad]); joint arrays one
-    component per joint; `tf` one pose per link of `TF_CHAIN`, named `parent_child.x`.
+    component per joint.
     """
     shape = signal.sample_shape(len(joint_names))
     unit = signal.unit
@@ -58,12 +58,6 @@ def components(signal: Signal, joint_names: Sequence[str]) -> tuple[tuple[str, s
         return (("", unit),)
     if signal.shape == (JOINTS,):
         return tuple((name, unit) for name in joint_names)
-    if shape == (len(TF_CHAIN), 7):
-        return tuple(
-            (f"{parent}_{child}.{name}", name_unit)
-            for parent, child in TF_CHAIN
-            for name, name_unit in _pose(unit)
-        )
     if shape == (7,):
         return _pose(unit)
     if shape == (6,):

@@ -37,3 +37,13 @@ class LoggingConfig(Model):
     plant_decimation: Annotated[Integer, Field(ge=1)] = Field(
         1, description="keep every n-th plant-rate sample of /fcctl/tcp_pose, /joint_states, ..."
     )
+    deflection_exaggeration: Positive = Field(
+        100.0,
+        description="factor on the sensor deflection (as a twist) of the exaggerated tool copy "
+        "on /tf (frame sensor_moving_exaggerated), so that the tilt of Fig. 5/6 shows in 3D",
+    )
+    tf_rate: Positive = Field(
+        100.0,
+        description="/tf carries every n-th logged plant sample, n the largest that keeps at "
+        "least this rate [Hz] (every sample when the logged rate is lower)",
+    )

@@ -302,12 +302,16 @@ def write_log(
     """Write the stage's log under its marked name; returns that name, or None when it could
     not be written (full disk, lost permissions, no memory to encode it): the stage then
     fails for that reason, if it had not failed already, and `log_error` says why."""
+    from fcctl.experiment.scene import stage_scene
     from fcctl.logs import write_stage
 
     record = outcome.record
     name = log_name(config.controller.stage, record.status)
     try:
-        write_stage(record, out, name, plant_decimation=config.logging.plant_decimation)
+        scene = stage_scene(config, record)  # the URDF and the transforms, for a 3D view
+        write_stage(
+            record, out, name, plant_decimation=config.logging.plant_decimation, scene=scene
+        )
     except (LogError, MemoryError) as exc:
         metrics["log_error"] = reason = _reason(exc)
         fail_stage(outcome, metrics, f"log {name}", reason, metrics["simulated_time_s"])

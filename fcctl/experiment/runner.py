@@ -114,12 +114,6 @@ def run_stage(
     assert sensor is not None
     # The controller-rate signals from the cycle's values, by their sources in fcctl.signals.
     record_cycle = rec.cycle_recorder({"pose": pose7}).put
-    T_f_s, T_s_a = world.mount.T_f_s, world.mount.T_s_a
-    T_w_b = se3_from_config(config.robot.base_pose)
-    T_b_w, T_a_f = T_w_b.inverse(), (T_f_s * T_s_a).inverse()
-    rec.tf[:, 0] = pose7(T_w_b)  # the fixed links of the chain
-    rec.tf[:, 2] = pose7(T_f_s)
-    rec.tf[:, 3] = pose7(T_s_a)
 
     duration = n_steps * world.clock.plant_step
     error: SimulationError | RunInterrupted | None = None
@@ -162,9 +156,6 @@ def run_stage(
                 },
             )
             readings[i_cycle] = reading.deflection  # to measured_deflection in bulk after
-            # base → flange from the measured joints, through the controller's forward
-            # kinematics of the nominal tcp a (fixed to the flange): ᵇT_f = ᵇT_w ʷT_a ᵃT_f.
-            rec.tf[i_cycle, 1] = pose7(T_b_w * out.actual_pose * T_a_f)
             world.advance()
         else:
             i_cycle = n_cycles

@@ -20,7 +20,16 @@ import numpy as np
 from fcctl.logs.cdr import CdrLayout, FieldSpec
 from fcctl.logs.errors import LogError
 from fcctl.logs.types import CONTROLLER_STATE, IMPEDANCE_STATE, INTERFACE_STATE, OBJECT_TRACKING
-from fcctl.signals import PLANT, SIGNALS, TF_CHAIN, Signal
+from fcctl.signals import (  # the frame ids of the logged topics (docs/design.md §5)
+    BASE_FRAME,
+    PLANT,
+    SENSOR_FRAME,
+    SENSOR_MOVING_FRAME,
+    SIGNALS,
+    TCP_FRAME,
+    WORLD_FRAME,
+    Signal,
+)
 
 if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
@@ -40,16 +49,7 @@ POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
 TRANSFORM_STAMPED = "geometry_msgs/msg/TransformStamped"
 WRENCH_STAMPED = "geometry_msgs/msg/WrenchStamped"
 JOINT_STATE = "sensor_msgs/msg/JointState"
-TF_MESSAGE = "tf2_msgs/msg/TFMessage"
 
-#: Frame ids of the logged topics (docs/design.md §5).
-WORLD_FRAME, BASE_FRAME, SENSOR_FRAME, SENSOR_MOVING_FRAME, TCP_FRAME = (
-    "world",
-    "base",
-    "sensor",
-    "sensor_moving",
-    "tcp",
-)
 REFERENCE_FRAME = "reference"  # the programmed tcp pose x_r (§2.2's system r)
 
 #: Last components of the header stamp fields, filled with the log time.
@@ -134,8 +134,7 @@ class Topic:
 
         A signal whose field is a primitive (array) of the signal's per-sample shape is that
         column. A wider signal spans the primitives under its field in message order, along
-        its last axis; axes before it are message-array axes the columns share
-        (``transforms.transform`` of /tf: 4 transforms × 7 values).
+        its last axis; axes before it are message-array axes the columns share.
 
         Raises:
             LogError: a field that does not fit its signal (a table or message error).
@@ -194,9 +193,10 @@ def split_stamps(stamps_ns: np.ndarray, columns: Mapping[str, FieldSpec]) -> dic
 _TCP = {"header.frame_id": TCP_FRAME}
 _JOINTS = {"position": Meta.JOINT_COUNT, "velocity": Meta.JOINT_COUNT}
 
-#: Every topic of a stage bag, in the order of the bag's connections: the required ones
+#: Every signal topic of a stage bag, in the order of the bag's connections: the required ones
 #: (`TOPICS`), then those of the optional groups (`OPTIONAL_TOPICS`), written only when the
-#: stage recorded the group.
+#: stage recorded the group. The scene's topics (/tf, /tf_static, /robot_description) follow
+#: them (`fcctl.logs.scene`).
 ALL_TOPICS: tuple[Topic, ...] = (
     Topic("/fcctl/reference_pose", POSE_STAMPED, {"header.frame_id": WORLD_FRAME}),
     Topic("/fcctl/desired_pose", POSE_STAMPED, {"header.frame_id": WORLD_FRAME}),
@@ -214,15 +214,6 @@ ALL_TOPICS: tuple[Topic, ...] = (
         JOINT_STATE,
         {"header.frame_id": BASE_FRAME, "name": Meta.JOINT_NAMES},
         {**_JOINTS, "effort": Meta.JOINT_COUNT},
-    ),
-    Topic(
-        "/tf",
-        TF_MESSAGE,
-        {
-            "transforms.header.frame_id": [parent for parent, _ in TF_CHAIN],
-            "transforms.child_frame_id": [child for _, child in TF_CHAIN],
-        },
-        {"transforms": len(TF_CHAIN)},
     ),
     Topic("/fcctl/interface/state", INTERFACE_STATE, {"header.frame_id": WORLD_FRAME}),
     Topic("/fcctl/object/pose", POSE_STAMPED, {"header.frame_id": WORLD_FRAME}),

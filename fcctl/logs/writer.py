@@ -38,6 +38,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 
 from fcctl.logs.cdr import EncodedMessages
 from fcctl.logs.errors import LogError
+from fcctl.logs.scene import Scene, encode_scene
 from fcctl.logs.topics import (
     ALL_TOPICS,
     KEY_DECIMATION,
@@ -47,7 +48,6 @@ from fcctl.logs.topics import (
     KEY_STAGE,
     KEY_STATUS,
     LOG_FORMAT,
-    Topic,
     split_stamps,
     stamp_columns,
 )
@@ -70,17 +70,19 @@ def write_stage(
     name: str,
     *,
     plant_decimation: int = 1,
+    scene: Scene | None = None,
 ) -> Path:
     """Write one stage as the rosbag2 directory ``directory/name`` (metadata.yaml + name.mcap).
 
     Topics and frames are those of `fcctl.logs.topics` (docs/design.md §5), their fields the
     signals of `fcctl.signals.SIGNALS`. Poses are in frame ``world``, the measured deflection
     ˢT_s' in ``sensor`` (child ``sensor_moving``), the contact wrench and the controller state
-    in ``tcp``, joint states in ``base``; ``/tf`` carries the transforms of `TF_CHAIN`. Log
-    time and header stamp of every message are the simulation time [ns], rounded to the
-    nearest ns. ``record.deflection`` (the true sensor deflection) is not logged. The stage
-    name, status, message, joint names and the decimation are stored in the
-    bag's custom_data (``fcctl.stage``, ...).
+    in ``tcp``, joint states in ``base``. With a `scene`, the bag also has ``/tf`` (its moving
+    transforms), ``/tf_static`` and ``/robot_description`` (once each, transient-local QoS;
+    `fcctl.logs.scene`). Log time and header stamp of every message are the simulation time
+    [ns], rounded to the nearest ns. ``record.deflection`` (the true sensor deflection) is
+    no topic of its own (the scene's /tf shows it). The stage name, status, message, joint
+    names and the decimation are stored in the bag's custom_data (``fcctl.stage``, ...).
 
     Args:
         record: the stage's arrays; times in s, non-negative, finite and non-decreasing.
@@ -88,6 +90,7 @@ def write_stage(
         name: name of the bag directory and of its MCAP file, a single path component.
         plant_decimation: keep every k-th plant-rate sample (1 keeps all), starting with the
             first.
+        scene: the 3D scene of the stage (URDF and transforms); None: no scene topics.
 
     Returns:
         The bag directory ``directory/name``.
@@ -105,7 +108,10 @@ def write_stage(
         raise LogError(f"plant_decimation must be an integer >= 1, got {plant_decimation!r}")
     directory = Path(directory)
     target = _target(directory, name)
-    encoded = _encode(record, int(plant_decimation), typestore())
+    store = typestore()
+    encoded = _encode(record, int(plant_decimation), store)
+    if scene is not None:
+        encoded += _encode_scene(scene, encoded, store)
     with staged_bag(directory, name) as bag:
         _write_bag(bag, encoded, _custom_data(record, int(plant_decimation)))
     return target
@@ -185,9 +191,24 @@ def custom_data(
 
 @dataclass(frozen=True)
 class _EncodedTopic:
-    topic: Topic
+    name: str
+    msgtype: str
     stamps_ns: np.ndarray
     messages: EncodedMessages
+
+
+def _encode_scene(
+    scene: Scene, encoded: Sequence[_EncodedTopic], store: Typestore
+) -> list[_EncodedTopic]:
+    """The scene's topics; the once-only messages at the stage's first log time."""
+    scene.check()
+    stamps_ns = _stamps_ns(np.asarray(scene.times, dtype=np.float64), "scene times")
+    firsts = [int(e.stamps_ns[0]) for e in encoded if len(e.stamps_ns)]
+    start = min(firsts, default=int(stamps_ns[0]) if len(stamps_ns) else 0)
+    return [
+        _EncodedTopic(name, msgtype, stamps, messages)
+        for name, msgtype, stamps, messages in encode_scene(scene, stamps_ns, start, store)
+    ]
 
 
 def _write_bag(bag: Path, encoded: Sequence[_EncodedTopic], custom_data: dict[str, str]) -> None:
@@ -208,7 +229,7 @@ def _write_bag(bag: Path, encoded: Sequence[_EncodedTopic], custom_data: dict[st
     with BagWriter(bag) as writer:
         for key, value in custom_data.items():
             writer.set_custom_data(key, value)
-        connections = [writer.add_topic(e.topic.name, e.topic.msgtype) for e in encoded]
+        connections = [writer.add_topic(e.name, e.msgtype) for e in encoded]
         ordered = [connections[i] for i in topic_index[order].tolist()]
         write = writer.write
         with _gc_paused():
@@ -342,7 +363,7 @@ def _encode(record: StageRecord, plant_decimation: int, store: Typestore) -> lis
                 if np.prod(spec.shape) != 0:
                     raise LogError(f"{topic.name}: no signal for the field {path}")
                 columns[path] = np.zeros((len(stamps_ns), *spec.shape))
-        encoded.append(_EncodedTopic(topic, stamps_ns, layout.encode(columns)))
+        encoded.append(_EncodedTopic(topic.name, topic.msgtype, stamps_ns, layout.encode(columns)))
     return encoded
 
 
