@@ -1,12 +1,15 @@
 """Benchmark of the stage log writer and reader against the naive rosbags paths, same data.
 
 Record the size of a 12 s run: n_c = 1200 controller cycles at 10 ms, n_p = 12000 plant steps
-at 1 ms, 6 joints: 6 controller-rate topics × 1200 + 3 plant-rate topics × 12000 = 43 200
-messages. Prints the median of 5 runs (after one untimed warm-up) of `write_stage` and of the
-naive path (rosbags message objects, `typestore.serialize_cdr` per message, `writer.write`),
-their ratio, how much of `write_stage` is the rosbags Writer itself; then the same for
-reading: `read_stage` (bulk decoding) against deserializing every message with rosbags, and
-how much of `read_stage` is rosbags' Reader handing out the raw messages.
+at 1 ms, 6 joints: 5 controller-rate topics × 1200 + 3 plant-rate topics × 12000, and the 3D
+scene of the shipped point-surface config (`fcctl.experiment.scene`): /tf at 100 Hz (1200),
+/tf_static and /robot_description once: 43 202 messages. Prints the median of 5 runs (after
+one untimed warm-up) of `write_stage` with the scene (computing it included) and of the naive
+path (rosbags message objects, `typestore.serialize_cdr` per message, `writer.write`), their
+ratio, what computing the scene takes and `write_stage` without it (the signal topics alone),
+how much of `write_stage` is the rosbags Writer itself; then the same for reading:
+`read_stage` (bulk decoding) against deserializing every message with rosbags, and how much of
+`read_stage` is rosbags' Reader handing out the raw messages.
 
 Run: ``python benchmarks/bench_logs.py``.
 """
@@ -25,13 +28,16 @@ from rosbags.highlevel import AnyReader
 from rosbags.interfaces import Nodetype
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 
+from fcctl.config import load_experiment
+from fcctl.experiment.scene import stage_scene
 from fcctl.logs import CONTROLLER_STATE, TOPICS, read_stage, typestore, write_stage
-from fcctl.logs.writer import _encode, _write_bag
-from fcctl.signals import SIGNALS, TF_CHAIN, StageRecord
+from fcctl.logs.scene import Scene
+from fcctl.logs.writer import _encode, _encode_scene, _write_bag
+from fcctl.signals import SIGNALS, StageRecord
 
 REPEATS = 5
 N_CONTROLLER, N_PLANT = 1200, 12000
-JOINTS = tuple(f"joint_a{i}" for i in range(1, 7))
+JOINTS = tuple(f"a{i}" for i in range(1, 7))  # the shipped URDF's, for the scene's kinematics
 
 
 def make_record(seed: int = 0) -> StageRecord:
@@ -49,7 +55,7 @@ def make_record(seed: int = 0) -> StageRecord:
     for name in ("reference_pose", "desired_pose", "actual_pose", "measured_deflection"):
         getattr(record, name)[:] = poses(N_CONTROLLER)
     record.tcp_pose[:] = poses(N_PLANT)
-    record.tf[:] = poses(N_CONTROLLER, len(TF_CHAIN))
+    record.deflection[:] = rng.normal(scale=1e-3, size=(N_PLANT, 6))
     for name in ("measured_wrench_tcp", "desired_wrench_tcp", "phi0", "measured_rotation_tcp"):
         getattr(record, name)[:] = rng.normal(size=getattr(record, name).shape)
     for name in ("contact_wrench_tcp", "joint_position", "joint_velocity", "joint_effort"):
@@ -61,7 +67,7 @@ def make_record(seed: int = 0) -> StageRecord:
     return record
 
 
-def write_naive(record: StageRecord, bag: Path) -> None:
+def write_naive(record: StageRecord, scene: Scene, bag: Path) -> None:
     """The straightforward path: one rosbags message object and serialize_cdr per message."""
     store = typestore()
     t = store.types
@@ -152,21 +158,34 @@ def write_naive(record: StageRecord, bag: Path) -> None:
             ),
         ),
         "/tf": (
-            c_ns,
+            np.rint(scene.times * 1e9).astype(np.int64).tolist(),
             lambda i, s: TFMessage(
                 [
-                    TransformStamped(header(s, parent), child, transform(r.tf[i, k]))
-                    for k, (parent, child) in enumerate(TF_CHAIN)
+                    TransformStamped(header(s, parent), child, transform(scene.poses[i, k]))
+                    for k, (parent, child) in enumerate(scene.frames)
                 ]
             ),
         ),
+        "/tf_static": (
+            [0],
+            lambda i, s: TFMessage(
+                [
+                    TransformStamped(header(s, parent), child, transform(scene.static_poses[k]))
+                    for k, (parent, child) in enumerate(scene.static_frames)
+                ]
+            ),
+        ),
+        "/robot_description": ([0], lambda i, s: t["std_msgs/msg/String"](scene.description)),
     }
+    types = {topic.name: topic.msgtype for topic in TOPICS}
+    types |= {"/tf": TFMessage.__msgtype__, "/tf_static": TFMessage.__msgtype__}
+    types["/robot_description"] = "std_msgs/msg/String"
     with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        for topic in TOPICS:
-            stamps, build = builders[topic.name]
-            connection = writer.add_connection(topic.name, topic.msgtype, typestore=store)
+        for name, msgtype in types.items():
+            stamps, build = builders[name]
+            connection = writer.add_connection(name, msgtype, typestore=store)
             for i, stamp in enumerate(stamps):
-                writer.write(connection, stamp, store.serialize_cdr(build(i, stamp), topic.msgtype))
+                writer.write(connection, stamp, store.serialize_cdr(build(i, stamp), msgtype))
 
 
 def read_naive(bag: Path) -> int:
@@ -203,17 +222,26 @@ def median_seconds(action: Callable[[Path], object], root: Path, *, fresh: bool 
 
 def main() -> None:
     record = make_record()
-    messages = 6 * N_CONTROLLER + 3 * N_PLANT
+    config = load_experiment(None).config
+    scene = stage_scene(config, record)
+    messages = 5 * N_CONTROLLER + 3 * N_PLANT + len(scene.times) + 2
     typestore()  # created once per process; not part of either timing
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         (root / "fast").mkdir()
         (root / "naive").mkdir()
         (root / "writer").mkdir()
-        fast = median_seconds(lambda d: write_stage(record, d, "stage"), root / "fast")
-        naive = median_seconds(lambda d: write_naive(record, d / "stage"), root / "naive")
+        (root / "signals").mkdir()
+        fast = median_seconds(
+            lambda d: write_stage(record, d, "stage", scene=stage_scene(config, record)),
+            root / "fast",
+        )
+        signals = median_seconds(lambda d: write_stage(record, d, "stage"), root / "signals")
+        scene_only = median_seconds(lambda _: stage_scene(config, record), root, fresh=False)
+        naive = median_seconds(lambda d: write_naive(record, scene, d / "stage"), root / "naive")
         # Where write_stage's time goes: the same, minus checking and encoding.
         encoded = _encode(record, 1, typestore())
+        encoded += _encode_scene(scene, encoded, typestore())
         writer = median_seconds(lambda d: _write_bag(d / "stage", encoded, {}), root / "writer")
         bag = root / "fast" / "run0" / "stage"
         read = median_seconds(lambda _: read_stage(bag), bag, fresh=False)
@@ -223,6 +251,10 @@ def main() -> None:
     print(f"write_stage: median {fast:.4f} s of {REPEATS}, {messages / fast:,.0f} messages/s")
     print(f"naive path:  median {naive:.4f} s of {REPEATS}, {messages / naive:,.0f} messages/s")
     print(f"ratio naive / write_stage: {naive / fast:.1f}")
+    print(
+        f"of write_stage: computing the scene {scene_only:.4f} s; without the scene "
+        f"(the signal topics alone, {messages - len(scene.times) - 2} messages) {signals:.4f} s"
+    )
     print(
         f"of write_stage: writing the pre-encoded messages through rosbags' Writer "
         f"{writer:.4f} s ({messages / writer:,.0f} messages/s)"

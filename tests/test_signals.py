@@ -146,7 +146,7 @@ def test_a_cycle_is_recorded_from_the_sources_the_table_names() -> None:
     assert not record.nominal_wrench_tcp.any()  # None in every cycle
     assert not record.feedforward_wrench.any()  # no active segment
     np.testing.assert_array_equal(record.feedforward_torque[1:], np.full((2, 3), 2.0))
-    assert not record.tf.any() and not record.measured_deflection.any()  # not from sources
+    assert not record.measured_deflection.any()  # not from a source: the runner converts it
     assert "array_delta[index] = item" in recorder.source
 
 

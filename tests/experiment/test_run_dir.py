@@ -48,7 +48,6 @@ def test_logs_read_back_through_rosbags_equal_the_recorded_arrays(tmp_path: Path
         "desired_wrench_tcp",
         "phi0",
         "measured_rotation_tcp",
-        "tf",
         "tcp_pose",
         "contact_wrench_tcp",
         "joint_position",
@@ -75,7 +74,9 @@ def test_logs_read_back_through_rosbags_equal_the_recorded_arrays(tmp_path: Path
         "/fcctl/actual_pose": n_c,
         "/fcctl/sensor/deflection": n_c,
         "/fcctl/controller/state": n_c,
-        "/tf": n_c,
+        "/tf": len(record.plant_time[::10]),  # 100 Hz (logging.tf_rate) of the 1 kHz plant
+        "/tf_static": 1,
+        "/robot_description": 1,
         "/fcctl/tcp_pose": n_p,
         "/fcctl/contact/wrench": n_p,
         "/joint_states": n_p,

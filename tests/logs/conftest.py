@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fcctl.signals import TF_CHAIN, StageRecord
+from fcctl.signals import StageRecord
 from fcctl.status import FAILED
 
 JOINTS = ("joint_a1", "joint_a2", "joint_a3", "joint_a4", "joint_a5", "joint_a6")
@@ -35,7 +35,6 @@ def random_record(
     for name in ("reference_pose", "desired_pose", "actual_pose", "measured_deflection"):
         getattr(record, name)[:] = unit_poses(rng, n_c)
     record.tcp_pose[:] = unit_poses(rng, n_p)
-    record.tf[:] = unit_poses(rng, n_c, len(TF_CHAIN))
     for name in (
         "measured_wrench_tcp",
         "desired_wrench_tcp",

@@ -26,7 +26,7 @@ from fcctl.logs import (
     write_stage,
 )
 from fcctl.ports import PHASE_APPROACH, PHASE_CONTACT, PHASE_FREE, PHASE_TARE
-from fcctl.signals import PLANT_RATE, SIGNALS, TF_CHAIN, StageRecord
+from fcctl.signals import PLANT_RATE, SIGNALS, StageRecord
 
 from .conftest import random_record
 
@@ -112,12 +112,6 @@ def test_every_message_has_header_stamp_equal_to_log_time_and_its_frames(
         assert {m.header.frame_id for m in messages} == {frame}, topic
         if child is not None:
             assert {m.child_frame_id for m in messages} == {child}, topic
-    times, tfs = read_topic(bag, "/tf")
-    for stamp, message in zip(times.tolist(), tfs, strict=True):
-        assert [(t.header.frame_id, t.child_frame_id) for t in message.transforms] == list(TF_CHAIN)
-        assert {
-            t.header.stamp.sec * 10**9 + t.header.stamp.nanosec for t in message.transforms
-        } == {stamp}
     _, states = read_topic(bag, "/fcctl/controller/state")
     assert {s.stage for s in states} == {record.stage}
 
