@@ -200,9 +200,12 @@ def run_benchmarks(runs: int = 5, startup_runs: int = STARTUP_RUNS) -> BenchResu
             cycles.append(outcome.controller_seconds)
             record = outcome.record
             start = time.perf_counter()
-            write_stage(record, Path(tmp), f"run{k}", scene=stage_scene(config, record))
+            scene = stage_scene(config, record)
+            write_stage(record, Path(tmp), f"run{k}", scene=scene)
             logs.append(time.perf_counter() - start)
-            messages = 6 * len(record.controller_time) + 3 * len(record.plant_time)
+            # 5 controller-rate and 3 plant-rate topics, /tf, /tf_static, /robot_description
+            n_c, n_p = len(record.controller_time), len(record.plant_time)
+            messages = 5 * n_c + 3 * n_p + len(scene.times) + 2
     python = load_experiment(None, ["plant.engine=python"]).config
     python_engine = []
     for _ in range(runs):
