@@ -22,7 +22,7 @@ import numpy as np
 from fcctl.config.models import ExperimentConfig
 from fcctl.logs.scene import Scene
 from fcctl.model.arm import MountGeometry
-from fcctl.robot.description import StageDescription, UrdfJoint, stage_description
+from fcctl.robot.description import PlacedJoint, StageDescription, stage_description
 from fcctl.signals import (
     EXAGGERATED_FRAME,
     OBJECT_FRAME,
@@ -64,7 +64,7 @@ def stage_scene(config: ExperimentConfig, record: StageRecord) -> Scene:
     )
     rows = slice(0, None, config.logging.plant_decimation * tf_stride(config))
     deflection = poses_from_deflections(np.asarray(record.deflection[rows], dtype=np.float64))
-    frames = [(j.parent, j.child) for j in description.arm_joints]
+    frames = [(p.joint.parent, p.joint.child) for p in description.arm_joints]
     poses = list(arm_poses(description, record.joint_names, record.joint_position[rows]))
     frames += [(SENSOR_FRAME, SENSOR_MOVING_FRAME), (SENSOR_FRAME, EXAGGERATED_FRAME)]
     poses += [deflection, exaggerated(deflection, config.logging.deflection_exaggeration)]
@@ -89,14 +89,14 @@ def arm_poses(
     the joint's origin, then its rotation about (revolute) or translation along (prismatic)
     its axis by the joint position."""
     columns = {name: i for i, name in enumerate(joint_names)}
-    return [_joint_poses(joint, q[:, columns[joint.name]]) for joint in description.arm_joints]
+    return [_joint_poses(p, q[:, columns[p.joint.name]]) for p in description.arm_joints]
 
 
-def _joint_poses(joint: UrdfJoint, position: np.ndarray) -> np.ndarray:
-    axis = joint.axis / np.linalg.norm(joint.axis)
+def _joint_poses(placed: PlacedJoint, position: np.ndarray) -> np.ndarray:
+    axis = placed.axis / np.linalg.norm(placed.axis)
     n = len(position)
-    origin = pose7(joint.origin)
-    if joint.type == "prismatic":
+    origin = pose7(placed.origin)
+    if placed.joint.type == "prismatic":
         motion = np.zeros((n, 7))
         motion[:, :3] = position[:, None] * axis
         motion[:, 6] = 1.0

@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from fcctl.config.urdf import MOVABLE, Urdf, UrdfError, UrdfJoint, read_urdf
 from fcctl.errors import ConfigError
 from fcctl.model.arm import MountGeometry
 from fcctl.signals import (
@@ -46,18 +47,13 @@ from fcctl.signals import (
     WORLD_FRAME,
 )
 
-#: Joint types of a URDF that move with a joint position of the arm.
-MOVING_TYPES = ("revolute", "prismatic")
-
 
 @dataclass(frozen=True)
-class UrdfJoint:
-    """One joint of a URDF: its frames and its origin (the child's frame at position 0)."""
+class PlacedJoint:
+    """A joint of the arm's URDF (`fcctl.config.urdf`) with its origin (the child link's frame
+    in the parent's at position 0) and its axis."""
 
-    name: str
-    type: str
-    parent: str
-    child: str
+    joint: UrdfJoint
     origin: pin.SE3
     axis: np.ndarray
 
@@ -70,14 +66,12 @@ class StageDescription:
         text: the URDF, rooted at ``world``.
         fixed: (parent, child, ᵖT_c) of every fixed joint, for /tf_static.
         arm_joints: the arm's moving joints, in URDF order.
-        flange: the arm's flange link (where the sensor is mounted).
         object_moves: world → object is a floating joint (on /tf) rather than fixed.
     """
 
     text: str
     fixed: tuple[tuple[str, str, pin.SE3], ...]
-    arm_joints: tuple[UrdfJoint, ...]
-    flange: str
+    arm_joints: tuple[PlacedJoint, ...]
     object_moves: bool
 
 
@@ -90,41 +84,18 @@ def origin_of(element: ET.Element | None) -> pin.SE3:
     return pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.array(xyz))
 
 
-def urdf_joints(robot: ET.Element) -> list[UrdfJoint]:
-    """The joints of a parsed URDF, in document order."""
-    joints = []
-    for joint in robot.findall("joint"):
-        axis = joint.find("axis")
-        parent, child = joint.find("parent"), joint.find("child")
-        if parent is None or child is None:
-            raise ValueError(f"joint {joint.get('name')!r} lacks its parent or child link")
-        joints.append(
-            UrdfJoint(
-                name=joint.get("name", ""),
-                type=joint.get("type", ""),
-                parent=parent.get("link", ""),
-                child=child.get("link", ""),
-                origin=origin_of(joint.find("origin")),
-                axis=np.array(
-                    [
-                        float(v)
-                        for v in (axis.get("xyz", "1 0 0") if axis is not None else "1 0 0").split()
-                    ]
-                ),
-            )
-        )
-    return joints
-
-
-def root_link(robot: ET.Element) -> str:
-    """The URDF's root link: the one link that is no joint's child."""
-    children = {j.child for j in urdf_joints(robot)}
-    roots = [
-        link.get("name", "") for link in robot.findall("link") if link.get("name") not in children
-    ]
-    if len(roots) != 1:
-        raise ValueError(f"a URDF has one root link, this one has {roots}")
-    return roots[0]
+def placed_joints(urdf: Urdf, robot: ET.Element) -> list[PlacedJoint]:
+    """The joints of `urdf` (checked to be an arm's tree) with the origins and axes of the
+    parsed document `robot`, in file order."""
+    elements = {joint.get("name"): joint for joint in robot.findall("joint")}
+    placed = []
+    for joint in urdf.joints:
+        element = elements[joint.name]
+        axis = element.find("axis")
+        text = axis.get("xyz", "1 0 0") if axis is not None else "1 0 0"
+        axis_values = np.array([float(v) for v in text.split()])
+        placed.append(PlacedJoint(joint, origin_of(element.find("origin")), axis_values))
+    return placed
 
 
 # -- geometry -------------------------------------------------------------------------------
@@ -329,22 +300,24 @@ def stage_description(
     """
     source = str(urdf)
     try:
+        arm = read_urdf(Path(source))
         robot = ET.parse(source).getroot()
-        root = root_link(robot)
-        joints = urdf_joints(robot)
-    except (OSError, ET.ParseError, ValueError) as exc:
+        joints = placed_joints(arm, robot)
+    except (OSError, ET.ParseError, UrdfError, ValueError) as exc:
         raise ConfigError.single(
             source, f"cannot read the URDF: {exc}", path="robot.urdf"
         ) from None
-    links = {link.get("name", "") for link in robot.findall("link")}
+    children = {joint.child for joint in arm.joints}
+    roots = [link for link in arm.links if link not in children]
     added = (WORLD_FRAME, SENSOR_FRAME, SENSOR_MOVING_FRAME, TCP_FRAME, TCP_REAL_FRAME,
              EXAGGERATED_FRAME, OBJECT_FRAME)  # fmt: skip
-    if clash := sorted(links & set(added)):
+    if clash := sorted(set(arm.links) & set(added)):
         raise ConfigError.single(
             source, f"links named like fcctl's frames: {', '.join(clash)}", path="robot.urdf"
         )
-    if flange not in links:
+    if flange not in arm.links:
         raise ConfigError.single(source, f"no link named {flange!r}", path="robot.flange_frame")
+    (root,) = roots  # read_urdf checked the links are one tree
 
     cell = ET.Element("robot", name=f"{robot.get('name', 'robot')}_fcctl_cell")
     cell.append(
@@ -363,7 +336,7 @@ def stage_description(
     _joint(cell, f"{WORLD_FRAME}_{root}", "fixed", WORLD_FRAME, root, T_w_b)
     for element in (*robot.findall("link"), *robot.findall("joint")):
         cell.append(element)
-    fixed += [(j.parent, j.child, j.origin) for j in joints if j.type == "fixed"]
+    fixed += [(p.joint.parent, p.joint.child, p.origin) for p in joints if p.joint.type == "fixed"]
 
     T_s_a = mount.T_s_a
     _link(cell, SENSOR_FRAME, _sensor_housing())
@@ -388,9 +361,5 @@ def stage_description(
     ET.indent(cell)
     text = '<?xml version="1.0"?>\n' + ET.tostring(cell, encoding="unicode") + "\n"
     return StageDescription(
-        text,
-        tuple(fixed),
-        tuple(j for j in joints if j.type in MOVING_TYPES),
-        flange,
-        object_moves,
+        text, tuple(fixed), tuple(p for p in joints if p.joint.type in MOVABLE), object_moves
     )
