@@ -277,3 +277,24 @@ def test_log_is_readable_by_rosbags_and_by_mcap_with_its_ros2_decoder(bag: Path)
                 assert decoded.data.startswith("<?xml")
     assert by_mcap == by_rosbags
     assert {"/tf", "/tf_static", "/robot_description", "/fcctl/tcp_pose"} <= set(by_mcap)
+
+
+def test_a_recovered_log_keeps_the_scene_and_its_qos(runs: dict[str, Path], tmp_path: Path) -> None:
+    """A writer killed before its last chunk: the recovered bag still has the URDF and the
+    fixed transforms (written first), offered transient-local as the writer offered them."""
+    from rosbags.rosbag2 import Reader
+
+    from fcctl.logs.recovery import partial_logs, recover_bag
+
+    whole = runs["point_surface"]
+    staging = tmp_path / "4.4.k1ll3d_x.partial"
+    (staging / "4.4").mkdir(parents=True)
+    data = (whole / "4.4.mcap").read_bytes()
+    (staging / "4.4" / "4.4.mcap").write_bytes(data[: len(data) * 4 // 5])  # in the 2nd chunk
+    (partial,) = partial_logs(tmp_path)
+    recovered = recover_bag(partial, tmp_path, "4.4.killed", stage="4.4", message="killed")
+    assert recovered.path is not None
+    assert recovered.messages["/robot_description"] == recovered.messages["/tf_static"] == 1
+    assert 0 < recovered.messages["/tf"] < len(_messages(whole)["/tf"])
+    with Reader(whole) as a, Reader(recovered.path) as b:
+        assert {c.topic: c.ext for c in a.connections} == {c.topic: c.ext for c in b.connections}
