@@ -16,14 +16,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from rosbags.interfaces import (
-    Qos,
-    QosDurability,
-    QosHistory,
-    QosLiveliness,
-    QosReliability,
-    QosTime,
-)
 
 from fcctl.logs.cdr import CdrLayout, EncodedMessages
 from fcctl.logs.errors import LogError
@@ -37,20 +29,6 @@ STRING, TF_MESSAGE = "std_msgs/msg/String", "tf2_msgs/msg/TFMessage"
 
 #: The topics of the scene, in the order of the bag's connections (after the signal topics).
 SCENE_TOPICS = ((TF, TF_MESSAGE), (TF_STATIC, TF_MESSAGE), (ROBOT_DESCRIPTION, STRING))
-
-_NEVER = QosTime(sec=0, nsec=0)  # rosbag2's "infinite" (default) deadline, lifespan, lease
-#: The QoS a latched topic is offered with: reliable, transient local, the last message kept.
-LATCHED_QOS = Qos(
-    history=QosHistory.KEEP_LAST,
-    depth=1,
-    reliability=QosReliability.RELIABLE,
-    durability=QosDurability.TRANSIENT_LOCAL,
-    deadline=_NEVER,
-    lifespan=_NEVER,
-    liveliness=QosLiveliness.AUTOMATIC,
-    liveliness_lease_duration=_NEVER,
-    avoid_ros_namespace_conventions=False,
-)
 
 #: Leaves of a geometry_msgs/Transform in pose order (x, y, z, qx, qy, qz, qw).
 _POSE_LEAVES = tuple(
@@ -146,7 +124,6 @@ def _transforms(
 
 
 __all__ = [
-    "LATCHED_QOS",
     "ROBOT_DESCRIPTION",
     "SCENE_TOPICS",
     "TF",

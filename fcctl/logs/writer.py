@@ -38,7 +38,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 
 from fcctl.logs.cdr import EncodedMessages
 from fcctl.logs.errors import LogError
-from fcctl.logs.scene import Scene, encode_scene
+from fcctl.logs.scene import ROBOT_DESCRIPTION, TF_STATIC, Scene, encode_scene
 from fcctl.logs.topics import (
     ALL_TOPICS,
     KEY_DECIMATION,
@@ -250,7 +250,7 @@ ROS_DISTRO = "jazzy"
 
 #: Topics published once for late subscribers (transient-local durability, like tf2's static
 #: broadcaster and robot_state_publisher); every other topic is volatile.
-LATCHED_TOPICS = frozenset({"/tf_static", "/robot_description"})
+LATCHED_TOPICS = frozenset({TF_STATIC, ROBOT_DESCRIPTION})
 
 # What ``ros2 bag record`` stores for a publisher with rclcpp's default QoS: the history is not
 # visible to a subscriber (unknown, 0), and unset durations show as "infinite".
