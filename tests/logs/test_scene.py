@@ -156,7 +156,8 @@ def test_once_only_topics_are_offered_transient_local(bag: Path) -> None:
         assert topics[name]["message_count"] == 1
         (qos,) = topics[name]["topic_metadata"]["offered_qos_profiles"]
         assert qos["durability"] == "transient_local" and qos["reliability"] == "reliable"
-    assert topics["/tf"]["topic_metadata"]["offered_qos_profiles"] == []
+    (qos,) = topics["/tf"]["topic_metadata"]["offered_qos_profiles"]
+    assert qos["durability"] == "volatile" and qos["reliability"] == "reliable"
 
 
 # -- requirement: the URDF, parsed by Pinocchio and an independent parser, with visuals -----
