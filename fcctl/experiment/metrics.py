@@ -32,6 +32,8 @@ FINAL_WINDOW = 2.0
 #: Settling: the force (averaged over SETTLE_AVERAGE) stays within this share of the desired.
 SETTLE_BAND = 0.05
 SETTLE_AVERAGE = 0.010  # s: one 10 ms interface period whatever T0 is, for comparisons
+#: Full contact: the tool's face counts as aligned with the object's within this angle [rad].
+ALIGNED = 1e-3
 
 
 def pose_deviation(reference: np.ndarray, poses: np.ndarray) -> np.ndarray:
@@ -181,6 +183,8 @@ def stage_metrics(
             }
         )
         result.update(_transient_metrics(record, config, force, contact_time, desired_normal))
+    if config.contact.type == "full":
+        result.update(_alignment_metrics(record, normal_world, contact_time))
     result.update(_path_metrics(record, config, hold_start))
     result.update(_feature_metrics(record, config, hold_start))
     return result
@@ -256,6 +260,38 @@ def _transient_metrics(
             float(np.abs(force[hold] - desired_normal).max()) if np.any(hold) else None
         ),
     }
+
+
+def tilt_to_normal(record: StageRecord, normal_world: np.ndarray) -> np.ndarray:
+    """Angle between the real tcp's z axis and the object's normal (into it) per plant step
+    [rad]: how far the tool's face is from lying flat on the object's (full contact)."""
+    quaternions = record.tcp_pose[:, 3:]
+    n = rotate_inverse(quaternions, np.broadcast_to(normal_world, (len(quaternions), 3)))
+    return np.asarray(np.arctan2(np.hypot(n[:, 0], n[:, 1]), n[:, 2]))
+
+
+def _alignment_metrics(
+    record: StageRecord, normal_world: np.ndarray, contact_time: float
+) -> dict[str, Any]:
+    """Full contact: how the tool's face comes to lie on a tilted object's.
+
+    alignment_time_s: from contact until the face stays within `ALIGNED` (1 mrad) of the
+    object's to the end (0 if it is from contact on, None if it never is).
+    alignment_error_mrad_end: the angle at the end.
+    """
+    t_p = record.plant_time
+    if not len(t_p):
+        return {"alignment_time_s": None, "alignment_error_mrad_end": None}
+    tilt = tilt_to_normal(record, normal_world)
+    outside = np.flatnonzero((t_p >= contact_time) & (tilt > ALIGNED))
+    aligned: float | None
+    if len(outside) == 0:
+        aligned = 0.0
+    elif outside[-1] == len(t_p) - 1:
+        aligned = None
+    else:
+        aligned = float(t_p[outside[-1] + 1] - contact_time)
+    return {"alignment_time_s": aligned, "alignment_error_mrad_end": 1e3 * float(tilt[-1])}
 
 
 def _path_metrics(

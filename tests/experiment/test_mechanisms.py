@@ -19,11 +19,13 @@ rigid lever on a diagonal sensor compliance are
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import fcctl
 from fcctl.config import load_experiment
 from fcctl.plant.multibody import sensor_stiffness
+from fcctl.spatial import se3_from_config
 
 
 class Statics:
@@ -125,9 +127,57 @@ def test_form_fit_presses_by_the_factor_of_the_held_lateral_motion() -> None:
     where the linear statics hold; without compensation the evasive rotation changes the
     geometry as it goes (2.0 f_d after 12 s).
 
-    Tolerance 2 %: the sensor noise and the friction of the screw in the hole.
+    Tolerance 1 % (as the calibrated check in test_paper_findings.py): the sensor noise and
+    the friction of the screw in the hole.
     """
     s = Statics("paper/form_fit")
     metrics = _metrics("paper/form_fit", "4.4")
     ratio = metrics["normal_force_final_mean_N"] / metrics["desired_normal_force_N"]
-    assert ratio == pytest.approx(1.0 / (1.0 - s.c_xz**2 / (s.c_xx * s.c_zz)), rel=0.02)
+    assert ratio == pytest.approx(1.0 / (1.0 - s.c_xz**2 / (s.c_xx * s.c_zz)), rel=0.01)
+
+
+def test_full_contact_reports_when_the_tilted_face_comes_to_lie_flat() -> None:
+    """Full contact on an object tilted by 10 mrad (configs/examples/full_contact.yaml): until
+    the tool's face lies on the object's it rides on the face's edge, so the face carries the
+    largest torque it can, f_n × r (r = `contact.face_radius`: beyond it the face lifts at one
+    edge), and the summary says when the face came within 1 mrad (`alignment_time_s`, from
+    contact) and the angle left at the end.
+
+    The angle is checked against one computed here from the last tcp pose and the object's
+    orientation (goal pose × `contact.object.offset`), the torque against f_n r while the face
+    is still tilted by more than 2 mrad (the edge torque saturates the tilt spring, 5e5 N m/rad,
+    for any tilt above f_n r / k ≈ 0.03 mrad).
+    """
+    loaded = load_experiment("examples/full_contact")
+    run = fcctl.simulate(loaded.config, stage="none")
+    stage = run["none"]
+    metrics, record = stage.metrics, stage.signals.record
+    contact = metrics["contact_time_s"]
+    assert 1.0 < metrics["alignment_time_s"] < loaded.config.task.duration - contact
+    T_w_o = se3_from_config(loaded.config.task.goal_pose) * se3_from_config(
+        loaded.config.contact.object.offset
+    )
+    x, y, z, w = record.tcp_pose[-1, 3:]
+    R_w_tcp = pin.Quaternion(w, x, y, z).toRotationMatrix()
+    angle = np.arccos(np.clip(R_w_tcp[:, 2] @ T_w_o.rotation[:, 2], -1.0, 1.0))
+    assert metrics["alignment_error_mrad_end"] == pytest.approx(1e3 * angle, abs=1e-3)
+    assert angle < 1e-3
+
+    t = record.plant_time
+    tilted = (t > contact + loaded.config.controller.force_ramp_time) & (
+        t < contact + metrics["alignment_time_s"] - 1.0
+    )
+    normal = -record.contact_wrench_tcp[tilted, 2]
+    edge = normal * loaded.config.contact.face_radius
+    tilt_torque = np.hypot(*record.contact_wrench_tcp[tilted, 3:5].T)
+    assert np.count_nonzero(tilted) > 1000
+    assert np.allclose(tilt_torque, edge, rtol=0.02)
+    # ... and the force held meanwhile is short of f_d: what `force_error_rms_contact_N` shows.
+    assert normal.mean() < 0.9 * metrics["desired_normal_force_N"]
+    assert metrics["force_error_rms_contact_N"] > 0.1 * metrics["desired_normal_force_N"]
+
+
+def test_a_face_that_never_comes_to_lie_flat_has_no_alignment_time() -> None:
+    metrics = _metrics("examples/full_contact", "none", **{"task.duration": 3.0})
+    assert metrics["alignment_time_s"] is None
+    assert metrics["alignment_error_mrad_end"] > 1.0
