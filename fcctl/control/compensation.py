@@ -11,6 +11,7 @@ on the axes chosen. Stages are cumulative: 4.2 = (28), 4.3 = (28) + (29), 4.4 = 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -66,10 +67,16 @@ def inhibit_translation(
     return along + (dp - along) * (1.0 - delta * b)
 
 
-#: The low-passed inputs of (28)-(30): |ᵃφ_a' − φ0| [rad], the lateral sensor deflection
-#: √(sx² + sy²) [m], and ᵃφ_a' in reference axes [rad].
-BandInputs = tuple[float, float, np.ndarray]
-NO_BAND_INPUTS: BandInputs = (0.0, 0.0, np.zeros(3))
+class BandInputs(NamedTuple):
+    """This cycle's inputs of (28)-(30), in the frames the equations are written in."""
+
+    rotation_error: float  # |ᵃφ_a' − φ0|, low-passed [rad]
+    lateral_deflection: float  # √(sx² + sy²), the sensor deflection across pressing, low-passed [m]
+    rotation_ref: np.ndarray  # ᵃφ_a' in reference axes, low-passed [rad]
+    pressing_ref: np.ndarray  # the unit pressing direction in reference axes (29)
+
+
+NO_BAND_INPUTS = BandInputs(0.0, 0.0, np.zeros(3), np.array([0.0, 0.0, 1.0]))
 
 
 class StageCompensation:
@@ -115,7 +122,8 @@ class StageCompensation:
         T_w_r: pin.SE3,
         T_w_a: pin.SE3,
     ) -> BandInputs:
-        """Low-passed inputs of (28)-(30) from this cycle's measurement.
+        """Inputs of (28)-(30) from this cycle's measurement: the band inputs low-passed,
+        the pressing direction turned into reference axes with the current orientations.
 
         The revisions act on the commanded pose every cycle, so the noise of these readings
         would go straight into the command (10 µrad against φ1 = 0.2 mrad, 1.4 µm against
@@ -123,6 +131,10 @@ class StageCompensation:
         the torque of the detection, they carry what persists. (30) in particular turns the
         tool back by the static part of ᵃφ_a': fed back raw, the tool's own ringing is
         amplified (a 50 Hz oscillation of ±80 N).
+
+        (29) revises xd − xr, which is in reference axes, so its pressing direction must be
+        too: ʳn = R_rᵀ R_a ᵃn. The tcp axes ᵃn serve only while the tcp and the reference
+        are aligned.
 
         Args:
             rotation_error: |ᵃφ_a' − φ0| of the §4.1 detection [rad].
@@ -132,29 +144,30 @@ class StageCompensation:
         """
         p_s = deflection[:3]
         lateral = p_s - float(p_s @ self.pressing_sensor) * self.pressing_sensor
+        R_r_a = T_w_r.rotation.T @ T_w_a.rotation
         raw = np.empty(5)
         raw[0] = rotation_error
         raw[1] = math.sqrt(float(lateral @ lateral))
-        raw[2:] = T_w_r.rotation.T @ (T_w_a.rotation @ rotation_tcp)
+        raw[2:] = R_r_a @ rotation_tcp
         if self._inputs is None:
             self._inputs = raw
         else:
             self._inputs += self.input_gain * (raw - self._inputs)
         state = self._inputs
-        return float(state[0]), float(state[1]), state[2:]
+        return BandInputs(float(state[0]), float(state[1]), state[2:], R_r_a @ self.pressing_tcp)
 
     def deviation(self, x: np.ndarray, delta: float, bands: BandInputs) -> np.ndarray:
         """The stage's revision of a deviation ʳx = (xd − xr, φd − φr) from the reference."""
         if self.stage == "none":
             return x
-        error, lateral, rotation_ref = bands
+        error, lateral, rotation_ref, pressing_ref = bands
         dp, dphi = x[:3], x[3:]
         if self.stage == "4.4":
             dphi = nominal_orientation(dphi, delta, error, self.phi1, rotation_ref)  # (30)
         else:
             dphi = inhibit_rotation(dphi, delta, error, self.phi1)  # (28)
         if self.stage in ("4.3", "4.4"):
-            dp = inhibit_translation(dp, delta, lateral, self.x1, self.pressing_tcp)  # (29)
+            dp = inhibit_translation(dp, delta, lateral, self.x1, pressing_ref)  # (29)
         return np.concatenate((dp, dphi))
 
     def pose(self, T_w_d: pin.SE3, T_w_r: pin.SE3, delta: float, bands: BandInputs) -> pin.SE3:

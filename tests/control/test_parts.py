@@ -12,7 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from fcctl.control.compensation import NO_BAND_INPUTS, StageCompensation
+from fcctl.control.compensation import NO_BAND_INPUTS, BandInputs, StageCompensation
 from fcctl.control.direct import DirectContact, DirectGains, DirectLaw
 from fcctl.control.phases import ForceRamp, PhaseMachine
 from fcctl.control.smoothing import PoseSmoothing
@@ -22,6 +22,7 @@ from fcctl.spatial import skew
 from tests.conftest import random_poses
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
+Z = np.array([0.0, 0.0, 1.0])  # the pressing direction, here along z of every frame
 
 
 def _weight_deflection(C_s: np.ndarray, mass: float, com: np.ndarray, R_w_s: np.ndarray):
@@ -125,7 +126,7 @@ def test_each_stage_applies_its_equations_in_point_surface_contact() -> None:
     dp, dphi = np.array([1e-3, -2e-3, 3e-3]), np.array([1e-3, 2e-3, -1e-3])
     x = np.concatenate((dp, dphi))
     rotation_ref = np.array([0.0, 9.6e-4, 0.0])
-    bands = (0.0, 0.0, rotation_ref)
+    bands = BandInputs(0.0, 0.0, rotation_ref, Z)
     out_42 = _compensation("4.2").deviation(x, 1.0, bands)
     np.testing.assert_array_equal(out_42[:3], dp)
     np.testing.assert_allclose(out_42[3:], 0.0, atol=0.0)
@@ -136,10 +137,10 @@ def test_each_stage_applies_its_equations_in_point_surface_contact() -> None:
     np.testing.assert_allclose(out_44[:3], [0.0, 0.0, 3e-3], atol=0.0)
     np.testing.assert_allclose(out_44[3:], -rotation_ref, rtol=1e-15)
     # Half-way through the rotational band with δ = 0.5: factor 1 − 0.5·0.5 on φd − φr.
-    half = _compensation("4.2").deviation(x, 0.5, (1e-4, 0.0, rotation_ref))
+    half = _compensation("4.2").deviation(x, 0.5, BandInputs(1e-4, 0.0, rotation_ref, Z))
     np.testing.assert_allclose(half[3:], 0.75 * dphi, rtol=1e-15)
     # Outside a band nothing is revised.
-    outside = _compensation("4.3").deviation(x, 1.0, (3e-4, 3e-5, rotation_ref))
+    outside = _compensation("4.3").deviation(x, 1.0, BandInputs(3e-4, 3e-5, rotation_ref, Z))
     np.testing.assert_array_equal(outside, x)
 
 
@@ -153,7 +154,7 @@ def test_the_band_inputs_are_a_first_order_filter_of_the_measurement() -> None:
     lateral = np.array([3e-6, 4e-6, 7e-6, 0.0, 0.0, 0.0])  # z along the pressing direction
     rotation = np.array([0.0, 1e-3, 0.0])
     for n in range(1, 6):
-        error, across, rotation_ref = compensation.inputs(
+        error, across, rotation_ref, _ = compensation.inputs(
             0.0, lateral, rotation, identity, identity
         )
         left = (1.0 - gain) ** n
@@ -166,10 +167,42 @@ def test_the_band_inputs_are_in_reference_axes() -> None:
     compensation = _compensation("4.4")
     T_w_a = pin.SE3(pin.exp3(np.array([0.0, 0.0, 0.5 * math.pi])), np.zeros(3))
     T_w_r = pin.SE3.Identity()
-    _, _, rotation_ref = compensation.inputs(
+    _, _, rotation_ref, _ = compensation.inputs(
         0.0, np.zeros(6), np.array([1e-3, 0.0, 0.0]), T_w_r, T_w_a
     )
     np.testing.assert_allclose(rotation_ref, [0.0, 1e-3, 0.0], atol=1e-18)
+
+
+def _rot_y(angle: float) -> np.ndarray:
+    """Rotation about y by `angle`, written out (not pinocchio's exp3)."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+@pytest.mark.parametrize("stage", ["4.3", "4.4"])
+def test_29_revises_across_the_pressing_direction_in_reference_axes(stage: str) -> None:
+    """(29) revises xd − xr, the deviation in reference axes; the pressing direction it keeps
+    must be in those axes too. With the tcp turned by 0.1 rad about y from the reference, the
+    tcp's z (the pressing direction) is ʳn = R_y(0.1) e_z = (sin 0.1, 0, cos 0.1) in reference
+    axes. Inside the band with δ = 1 and no lateral deflection, (29) keeps only the part of
+    xd − xr along ʳn: (dp·ʳn) ʳn. Taking the tcp's e_z for ʳn (the old code) keeps (0, 0, dp_z)
+    instead, 0.3 mm off for this dp."""
+    angle = 0.1
+    T_w_r = pin.SE3(_rot_y(0.3), np.array([1.0, 0.2, 0.5]))  # any reference pose
+    T_w_a = pin.SE3(T_w_r.rotation @ _rot_y(angle), np.array([1.0, 0.2, 0.51]))
+    compensation = _compensation(stage)
+    bands = compensation.inputs(0.0, np.zeros(6), np.zeros(3), T_w_r, T_w_a)
+    dp = np.array([2e-3, -1e-3, 3e-3])
+    x = np.concatenate((dp, np.zeros(3)))
+    n_ref = np.array([math.sin(angle), 0.0, math.cos(angle)])
+    expected = float(dp @ n_ref) * n_ref
+    revised = compensation.deviation(x, 1.0, bands)[:3]
+    np.testing.assert_allclose(revised, expected, rtol=0.0, atol=1e-15)
+    assert np.linalg.norm(expected - np.array([0.0, 0.0, dp[2]])) > 2.5e-4  # the old answer
+    # Half-way through the band (δ = 0.5, lateral x1/2): the part across ʳn is scaled by
+    # 1 − 0.5·0.5 = 0.75, the part along it kept.
+    half = compensation.deviation(x, 0.5, bands._replace(lateral_deflection=1e-5))[:3]
+    np.testing.assert_allclose(half, expected + 0.75 * (dp - expected), rtol=0.0, atol=1e-15)
 
 
 def test_smoothing_is_a_first_order_filter_and_its_segment_its_own_future() -> None:
