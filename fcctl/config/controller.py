@@ -184,8 +184,6 @@ class ControllerConfig(Model):
             "and rotational blocks at the tcp; tcp_coupled: the full 6×6 tcp compliance"
         ),
     )
-    environment_compliance: NonNegativeVec6 = Field((0.0,) * 6, description="tcp frame, SI")
-    robot_compliance: NonNegativeVec6 = Field((0.0,) * 6, description="tcp frame, SI")
     contact_model: Literal["full", "point_surface"] = Field(
         "full",
         description="full: (7) upper row, all 6 DOF from the sensor; point_surface: (8)-(9)",

@@ -10,6 +10,7 @@ from pydantic_core import PydanticCustomError
 from fcctl.config.checks import cross_field_problems
 from fcctl.config.contact import ContactConfig
 from fcctl.config.controller import ControllerConfig
+from fcctl.config.controller_model import ControllerModelConfig
 from fcctl.config.interface import InterfaceConfig
 from fcctl.config.plant import LoggingConfig, PlantConfig
 from fcctl.config.robot import RobotConfig
@@ -37,6 +38,7 @@ class ExperimentConfig(Model):
     interface: InterfaceConfig = InterfaceConfig()
     tracking: TrackingConfig = TrackingConfig()
     controller: ControllerConfig
+    controller_model: ControllerModelConfig = ControllerModelConfig()
     task: TaskConfig
     plant: PlantConfig = PlantConfig()
     logging: LoggingConfig = LoggingConfig()

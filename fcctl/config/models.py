@@ -1,10 +1,10 @@
 """Every experiment config model under one name, for importers that want them together.
 
 The models live in one module per section (`fcctl.config.robot`, `.tool`, `.sensor`,
-`.contact`, `.interface`, `.tracking`, `.controller`, `.task`, `.plant`), the whole experiment
-in `fcctl.config.experiment`, its checks across sections in `fcctl.config.checks` and derived
-quantities in `fcctl.config.derived`. The field types are in `fcctl.schema` (shared with the
-other config formats) and `fcctl.config.common`.
+`.contact`, `.interface`, `.tracking`, `.controller`, `.controller_model`, `.task`, `.plant`),
+the whole experiment in `fcctl.config.experiment`, its checks across sections in
+`fcctl.config.checks` and derived quantities in `fcctl.config.derived`. The field types are
+in `fcctl.schema` (shared with the other config formats) and `fcctl.config.common`.
 """
 
 from fcctl.config.checks import cross_field_problems
@@ -26,6 +26,11 @@ from fcctl.config.controller import (
     TareConfig,
     TcpAxis,
 )
+from fcctl.config.controller_model import (
+    ControllerModelConfig,
+    SensorModelConfig,
+    ToolModelConfig,
+)
 from fcctl.config.derived import (
     horizon_from_time_constants,
     interface_cycles,
@@ -46,6 +51,7 @@ __all__ = [
     "ApproachConfig",
     "ContactConfig",
     "ControllerConfig",
+    "ControllerModelConfig",
     "ConveyorConfig",
     "DetectionConfig",
     "DirectConfig",
@@ -63,6 +69,7 @@ __all__ = [
     "Probability",
     "RobotConfig",
     "SensorConfig",
+    "SensorModelConfig",
     "ServoConfig",
     "Stage",
     "SurfaceStepConfig",
@@ -70,6 +77,7 @@ __all__ = [
     "TaskConfig",
     "TcpAxis",
     "ToolConfig",
+    "ToolModelConfig",
     "TrackingConfig",
     "check_stiffness_matrix",
     "cross_field_problems",

@@ -40,7 +40,8 @@ from fcctl.control.phases import ForceRamp, PhaseMachine
 from fcctl.control.reference import MovingReference, ObjectEstimate, Reference
 from fcctl.control.smoothing import PoseSmoothing
 from fcctl.control.tare import Tare
-from fcctl.model.arm import ArmKinematics, MountGeometry
+from fcctl.control.world_model import ControllerModel
+from fcctl.model.arm import ArmKinematics
 from fcctl.ports import LazyKnots, ObjectMeasurement, RobotState, Segment, SensorReading
 from fcctl.spatial import deflection_to_se3, tcp_compliance, wrench_transform
 
@@ -94,10 +95,17 @@ class ForceController:
         config: ExperimentConfig,
         kinematics: ArmKinematics,
         reference: Reference,
-        mount: MountGeometry,
-        sensor_stiffness: np.ndarray,
+        model: ControllerModel,
     ) -> None:
+        """Args:
+        config: the experiment (the controller's and the interface's sections, the task).
+        kinematics: the arm's tcp kinematics, with the tcp of `model`.
+        reference: the programmed path x_r.
+        model: what the controller assumes about sensor, tool and compliances
+            (`controller_model`); it reads nothing of the plant's sections.
+        """
         ctrl = config.controller
+        mount = model.mount
         self.kin = kinematics
         self.reference = reference
         self.period = period = config.interface.period
@@ -105,16 +113,16 @@ class ForceController:
         self.knot_offsets = period * np.arange(1, self.horizon + 1)  # knot i at t + (i+1)T0
         self.T_s_a = mount.T_s_a
         self.R_a_s = mount.T_s_a.inverse().rotation
-        K_s = np.array(sensor_stiffness)
+        K_s = model.sensor_stiffness
         # The wrench the robot exerts, at the tcp, from a deflection: ᵃX_s* (−K_s δ).
         self.deflection_to_wrench_tcp = -(wrench_transform(mount.T_s_a.inverse()) @ K_s)
-        C_s = np.linalg.inv(K_s)
+        C_s = model.sensor_compliance
         self.C = assumed_compliance(
             ctrl.compliance_model,
             K_s,
             mount.T_s_a,
-            np.array(ctrl.environment_compliance),
-            np.array(ctrl.robot_compliance),
+            model.environment_compliance,
+            model.robot_compliance,
         )
         self.point_surface_model = ctrl.contact_model == "point_surface"
         self.sensed = np.array([a in ctrl.sensed_axes for a in AXES])
@@ -125,8 +133,8 @@ class ForceController:
 
         self.tare = Tare(
             C_s,
-            config.tool.mass,
-            np.array(config.tool.center_of_mass, dtype=float),
+            model.tool_mass,
+            model.tool_center_of_mass,
             np.array(config.plant.gravity, dtype=float),
             ctrl.tare.gravity_model,
         )

@@ -103,12 +103,12 @@ def run_stage(
     except MemoryError:
         return _unallocated(config)
     reference = Reference(config)
+    model = world.controller_model  # what the controller assumes (controller_model)
     controller = ForceController(
         config,
-        ArmKinematics(world.arm, world.flange_id, world.mount.T_f_a),  # its own pin.Data
+        ArmKinematics(world.arm, world.flange_id, model.mount.T_f_a),  # its own pin.Data
         reference,
-        world.mount,
-        world.sensor_stiffness,
+        model,
     )
     robot, sensor, objects, inner = world.robot, world.sensor, world.object_sensor, world.inner
     assert sensor is not None

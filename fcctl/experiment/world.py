@@ -8,7 +8,9 @@ driver implements the same ports (fcctl.ports) and replaces this module; the con
 not change.
 
 Ground truth is the plant's: it writes its state at every plant step into the plant-rate
-arrays of the record it is bound to. The controller never reads it.
+arrays of the record it is bound to. The controller never reads it; what it assumes of the
+plant is `controller_model` (`ControllerModel`), the plant's values unless the config says
+otherwise.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import pinocchio as pin
 
 from fcctl.config.models import ExperimentConfig, interface_cycles
 from fcctl.control.reference import Reference
+from fcctl.control.world_model import ControllerModel
 from fcctl.errors import ConfigError, SimulationError
 from fcctl.model.arm import ArmKinematics, MountGeometry, load_arm
 from fcctl.plant.measurement import ObjectTracker, SensorReadout
@@ -144,7 +147,14 @@ class SimulatedWorld:
         self.flange_id = flange_id
         self.joint_names = tuple(arm.names[i] for i in range(1, arm.njoints))
         self.sensor_stiffness = sensor_stiffness(config)
-        robot_kin = ArmKinematics(arm, flange_id, self.mount.T_f_a)
+        # What the controller assumes (controller_model), the plant's values by default. The
+        # robot's tool frame is the controller's tcp: one tool definition for both, so the
+        # robot runs the poses the controller commands for the tcp it assumes, and a tcp
+        # error is one between that definition and the real tool.
+        self.controller_model = ControllerModel.from_config(
+            config, self.sensor_stiffness, self.mount
+        )
+        robot_kin = ArmKinematics(arm, flange_id, self.controller_model.mount.T_f_a)
         seed = (
             np.array(config.robot.ik_seed) if config.robot.ik_seed is not None else pin.neutral(arm)
         )

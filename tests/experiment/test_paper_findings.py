@@ -176,7 +176,7 @@ def test_an_environment_term_in_the_assumed_compliance_biases_the_force() -> Non
     )[2, 2]
     _, plain = measure_stage(base)
     biased_config = load_experiment(
-        None, [*coupled, f"controller.environment_compliance=[0, 0, {0.5 * c_z}, 0, 0, 0]"]
+        None, [*coupled, f"controller_model.environment_compliance=[0, 0, {0.5 * c_z}, 0, 0, 0]"]
     ).config
     _, biased = measure_stage(biased_config)
     assert plain["normal_force_final_mean_N"] == pytest.approx(100.0, rel=0.02)
