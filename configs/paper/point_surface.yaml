@@ -55,7 +55,7 @@ contact:
     # sliding friction μ f_n enters the reading of the normal force through the unmodelled
     # lever coupling (c_zx = -d_x d_z c_β): in stage 4.2 the force is about 0.5 % high per
     # 0.01 of μ (+2.7 % at 0.05, +5 % at 0.1), which the friction sweep in configs/sweeps shows.
-    coefficient: 0.05
+    coefficient: 0.05                # CALIBRATED: small enough that the tcp slides (Fig. 9's x)
     stick_stiffness: 2.0e6           # N/m: micro-slip before sliding
     stick_damping: 2000.0
   object:
@@ -71,9 +71,11 @@ interface:
 
 controller:
   desired_wrench: [0.0, 0.0, 100.0, 0.0, 0.0, 0.0]  # press 100 N along tcp z, no torque
-  compliance_model: tcp_diagonal     # (5)-(6), per-axis compliances at the tcp (lever included)
+  compliance_model: tcp_diagonal     # CALIBRATED: (5)-(6) per axis at the tcp; gives Fig. 9/10
+                                     # (paper-notes.md: the literal model presses 0.22 f_d)
   contact_model: full                # (7) upper row: all 6 DOF taken from the sensor
-  filter_time_constant: 0.15         # s: smoothing of the desired pose (outer-loop bandwidth)
+  filter_time_constant: 0.15         # CALIBRATED: s, smoothing of the desired pose; sets the
+                                     # none-stage drift rate, tilt / τ (Fig. 10: tens of mrad)
   contact_threshold: 20.0            # N: end of the approach
   force_ramp_time: 0.5               # s: from touch to the full desired force
   force_feedforward: false           # 100 N is far below the robot's loads (§2.1)

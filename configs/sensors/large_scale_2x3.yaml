@@ -19,7 +19,7 @@ measurement_units:
 
 springs:
   pattern:
-    radius: 0.2                      # m: 3 r² sx = 36 kN m/rad, so the 35 N m of the 100 N push
+    radius: 0.2                      # CALIBRATED: m, 3 r² sx = 36 kN m/rad, so the 35 N m of the 100 N push
                                      # at the 0.35 m lever tilts by about 1 mrad, as in §6; a
                                      # 400 mm bolt circle fits the flange of a heavy tool
     angles_deg: [90.0, 210.0, 330.0] # three studs at 120°, one on the z axis: then (35) counts

@@ -108,11 +108,13 @@ def _resolve_files(config: ExperimentConfig, doc: YamlDocument) -> ExperimentCon
     sensor = config.sensor
     if sensor.design is not None:
         design_path = resolve_file(doc, sensor.design, ("sensor", "design"))
-        stiffness, design_range = _read_sensor_design(design_path)
+        stiffness, design_range, prestress = _read_sensor_design(design_path)
         update: dict[str, Any] = {"stiffness_matrix": stiffness, "design": None}
         sensor_doc = doc.data.get("sensor", {}) if hasattr(doc.data, "get") else {}
         if design_range is not None and "range" not in sensor_doc:
             update["range"] = design_range
+        if prestress is not None and "prestress" not in sensor_doc:
+            update["prestress"] = prestress
         sensor = sensor.model_copy(update=update)
     return config.model_copy(update={"robot": robot, "sensor": sensor})
 
@@ -159,8 +161,10 @@ def _check_robot(config: ExperimentConfig, doc: YamlDocument, urdf: Urdf) -> Non
         raise ConfigError([Problem(at, dotted, message) for (at, dotted), message in located])
 
 
-def _read_sensor_design(path: Path) -> tuple[Matrix6, tuple[float, ...] | None]:
-    """Stiffness (and range) from a `fcctl design-sensor` result or a design spec."""
+def _read_sensor_design(
+    path: Path,
+) -> tuple[Matrix6, tuple[float, ...] | None, tuple[float, ...] | None]:
+    """Stiffness (range, pre-stress) from a `fcctl design-sensor` result or a design spec."""
     return read_once(
         ("sensor design", str(path)), lambda: design_files.stiffness_from_design_file(path)
     )

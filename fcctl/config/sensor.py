@@ -58,6 +58,12 @@ class SensorConfig(Model):
         AXES6,
         description="deflection components the sensor reads; the others read as zero",
     )
+    prestress: Vec6 = Field(
+        (0.0,) * 6,
+        description="wrench of the pre-stressed springs on the moving flange at zero "
+        "deflection, sensor frame [N, N m]: with `design` its design's, which holds the tool "
+        "weight at zero deflection in the design's orientation (§5)",
+    )
     housing_mass: NonNegative = Field(
         0.0, description="mass of the flange side of the sensor, carried by the flange [kg]"
     )

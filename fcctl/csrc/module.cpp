@@ -16,10 +16,11 @@ PYBIND11_MODULE(_sim, m) {
   py::class_<Plant>(m, "Plant")
       .def(py::init<const py::list&, const fcctl::Vector3d&, const VectorXd&, int,
                     const Eigen::Matrix4d&, int, const fcctl::Matrix6d&, const fcctl::Matrix6d&,
-                    py::handle, bool, py::handle, py::handle>(),
+                    py::handle, bool, py::handle, py::handle, const fcctl::Vector6d&>(),
            py::arg("joints"), py::arg("gravity"), py::arg("armature"), py::arg("tcp_joint"),
            py::arg("tcp_placement"), py::arg("n_arm"), py::arg("K"), py::arg("D"),
-           py::arg("plant"), py::arg("ideal"), py::arg("contact"), py::arg("object_frame"))
+           py::arg("plant"), py::arg("ideal"), py::arg("contact"), py::arg("object_frame"),
+           py::arg("prestress") = fcctl::Vector6d::Zero().eval())
       .def_property_readonly(
           "q", [](Plant& e) -> Eigen::Ref<VectorXd> { return e.q(); },
           py::return_value_policy::reference_internal)

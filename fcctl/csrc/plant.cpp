@@ -296,7 +296,7 @@ double Contact::energy(const Vector3d& p_tip, const Matrix3d& R_tip,
 Plant::Plant(const py::list& joints, const Vector3d& gravity, const VectorXd& armature,
              int tcp_joint, const Eigen::Matrix4d& tcp_placement, int n_arm, const Matrix6d& K,
              const Matrix6d& D, py::handle plant, bool ideal, py::handle contact,
-             py::handle object_frame)
+             py::handle object_frame, const Vector6d& prestress)
     : model_(build_model(joints, gravity, armature)),
       tcp_frame_(model_.addFrame(pin::Frame("tcp", static_cast<pin::JointIndex>(tcp_joint), 0,
                                             se3_from(tcp_placement), pin::OP_FRAME))),
@@ -304,6 +304,7 @@ Plant::Plant(const py::list& joints, const Vector3d& gravity, const VectorXd& ar
       n_(n_arm),
       K_(K),
       D_(D),
+      prestress_(prestress),
       cfg_(read_section<config::Plant>(plant)),
       h_(cfg_.step / cfg_.substeps),
       ideal_(ideal),
@@ -356,7 +357,7 @@ double Plant::energy() {
   const double kinetic = pin::computeKineticEnergy(model_, data_, q_, v_);
   const double potential = pin::computePotentialEnergy(model_, data_, q_);
   const Vector6d delta = deflection();
-  const double spring = 0.5 * delta.dot(K_ * delta);
+  const double spring = 0.5 * delta.dot(K_ * delta) - prestress_.dot(delta);
   pin::framesForwardKinematics(model_, data_, q_);
   const pin::SE3& tip = data_.oMf[tcp_frame_];
   return kinetic + potential + spring +
@@ -474,7 +475,7 @@ void Plant::substep(const double* tau_arm, const double* arm_motion, bool observ
   Vector6d delta;
   delta.head<3>() = T.translation();
   delta.tail<3>() = pin::log3(R);
-  const Vector6d w = K_ * delta + D_ * (Jd_ * v_.tail<6>());
+  const Vector6d w = K_ * delta + D_ * (Jd_ * v_.tail<6>()) - prestress_;
   tau_.tail<6>() = -(Jd_.transpose() * w);
   // Contact at the tip.
   pin::forwardKinematics(model_, data_, q_, v_);

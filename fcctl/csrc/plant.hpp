@@ -88,7 +88,7 @@ class Plant {
   Plant(const py::list& joints, const Vector3d& gravity, const VectorXd& armature,
         int tcp_joint, const Eigen::Matrix4d& tcp_placement, int n_arm, const Matrix6d& K,
         const Matrix6d& D, py::handle plant, bool ideal, py::handle contact,
-        py::handle object_frame);
+        py::handle object_frame, const Vector6d& prestress);
 
   // --- state, as numpy views of this engine's memory ---------------------------------------
   VectorXd& q() { return q_; }
@@ -135,6 +135,7 @@ class Plant {
   Data data_;
   int n_;
   Matrix6d K_, D_;
+  Vector6d prestress_;  // the springs' wrench on the moving flange at zero deflection
   config::Plant cfg_;
   double h_;
   bool ideal_;

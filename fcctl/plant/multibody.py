@@ -95,8 +95,10 @@ class PythonEngine:
         substeps: int,
         obj: ObjectState,
         contact: Contact,
+        prestress: np.ndarray,
     ) -> None:
         self.model, self.ids, self.K, self.D = model, ids, K, D
+        self.prestress = prestress
         self.data = model.createData()
         self.h = step / substeps
         self.substeps = substeps
@@ -191,7 +193,7 @@ class PythonEngine:
         kinetic = pin.computeKineticEnergy(model, data, self.q, self.v)
         potential = pin.computePotentialEnergy(model, data, self.q)
         delta = deflection_of(self.q[self.ids.n_arm :])
-        spring = 0.5 * float(delta @ self.K @ delta)
+        spring = 0.5 * float(delta @ self.K @ delta) - float(self.prestress @ delta)
         pin.framesForwardKinematics(model, data, self.q)
         tip = data.oMf[self.ids.tcp_frame]
         return float(
@@ -216,14 +218,15 @@ class PythonEngine:
         n = ids.n_arm
         tau = self.tau
         tau[:n] = tau_arm
-        # Sensor spring-damper on the free-flyer coordinates: τ = −J_δᵀ (K δ + D J_δ ν).
+        # Sensor spring-damper on the free-flyer coordinates: τ = −J_δᵀ (K δ + D J_δ ν − w₀),
+        # w₀ the springs' pre-stress.
         T = pin.XYZQUATToSE3(q[n:])
         R = T.rotation
         Jd = self._Jd
         Jd[:3, :3] = R
         Jd[3:, 3:] = pin.Jlog3(R)
         delta = np.concatenate((T.translation, pin.log3(R)))
-        w = self.K @ delta + self.D @ (Jd @ v[n:])
+        w = self.K @ delta + self.D @ (Jd @ v[n:]) - self.prestress
         tau[n:] = -(Jd.T @ w)
         # Contact at the tip.
         pin.forwardKinematics(model, data, q, v)
@@ -294,6 +297,7 @@ def compiled_engine(
     ids: PlantIds,
     K: np.ndarray,
     D: np.ndarray,
+    prestress: np.ndarray,
     config: ExperimentConfig,
     obj: ObjectState,
 ) -> Any:
@@ -312,6 +316,7 @@ def compiled_engine(
         n_arm=ids.n_arm,
         K=K,
         D=D,
+        prestress=prestress,
         plant=config.plant,
         ideal=config.robot.mode == "ideal",
         contact=config.contact,
@@ -342,6 +347,7 @@ class Plant:
         self.data = self.model.createData()  # for queries between steps
         self.K = sensor_stiffness(config)
         self.D = np.diag(np.array(config.sensor.damping_diagonal, dtype=float))
+        self.prestress = np.array(config.sensor.prestress, dtype=float)
         self.ideal = config.robot.mode == "ideal"
         obj = ObjectState(config.contact, T_w_o)
         self.engine_name = engine_in_use(config.plant.engine)
@@ -357,9 +363,12 @@ class Plant:
                 config.plant.substeps,
                 obj,
                 contact,
+                self.prestress,
             )
         else:
-            self.engine = compiled_engine(self.model, self.ids, self.K, self.D, config, obj)
+            self.engine = compiled_engine(
+                self.model, self.ids, self.K, self.D, self.prestress, config, obj
+            )
         self.limit = np.array(config.sensor.range) * config.plant.max_deflection_factor
 
     # --- set-up -------------------------------------------------------------------------
@@ -376,7 +385,7 @@ class Plant:
             J_inv_T = np.zeros((6, 6))
             J_inv_T[:3, :3] = T.rotation  # (Rᵀ)⁻¹
             J_inv_T[3:, 3:] = np.linalg.inv(pin.Jlog3(T.rotation)).T
-            delta = -np.linalg.solve(self.K, J_inv_T @ g)
+            delta = np.linalg.solve(self.K, self.prestress - J_inv_T @ g)
             new = pin.SE3(pin.exp3(delta[3:]), delta[:3])
             step = pin.log6(T.inverse() * new).vector
             q[n:] = pin.SE3ToXYZQUAT(new)
@@ -478,7 +487,11 @@ class Plant:
         """Raise SimulationError if the state is not finite or the sensor deflection diverged."""
         i = self.engine.check(self.limit)
         if i == -2:
-            raise SimulationError("state is not finite", time=self.time, quantity="plant state")
+            raise SimulationError(
+                "state is not finite: the integration diverged",
+                time=self.time,
+                quantity="plant state",
+            )
         if i >= 0:
             delta = self.step_deflection
             axis = ("x", "y", "z", "α", "β", "γ")[i]

@@ -20,6 +20,7 @@ from fcctl.files import write_atomic
 from fcctl.schema import (
     Matrix6,
     PositiveVec6,
+    Vec6,
     YamlDocument,
     check_stiffness_matrix,
     dump_yaml,
@@ -69,6 +70,7 @@ class DesignResultFile(BaseModel):
 
     stiffness_matrix: Matrix6
     range: PositiveVec6 | None = None
+    prestress_wrench: Vec6 | None = None
 
     @field_validator("stiffness_matrix")
     @classmethod
@@ -115,15 +117,19 @@ def design_from_file(path: str | Path) -> SensorDesign:
     return design_from_document(read_yaml(path))
 
 
-def stiffness_from_design_file(path: str | Path) -> tuple[Matrix6, PositiveVec6 | None]:
-    """Stiffness (and range, when given) of a sensor design file, for an experiment config.
+def stiffness_from_design_file(
+    path: str | Path,
+) -> tuple[Matrix6, PositiveVec6 | None, Vec6 | None]:
+    """Stiffness, range and pre-stress of a sensor design file, for an experiment config.
 
     `path` is either a result of `fcctl design-sensor` (it has `stiffness_matrix`) or a design
     spec (it has `measurement_units` and `springs`), which is computed here.
 
     Returns:
-        The 6×6 stiffness at the sensor centre, sensor frame, SI; and the ± measurable range
-        per axis [m, rad], or None when a result file does not give it.
+        The 6×6 stiffness at the sensor centre, sensor frame, SI; the ± measurable range per
+        axis [m, rad]; and the springs' pre-stress wrench on the moving flange at zero
+        deflection [N, N m] (`SensorDesign.prestress_wrench`). The last two are None when a
+        result file does not give them.
 
     Raises:
         ConfigError: located, for either kind of file.
@@ -141,11 +147,15 @@ def stiffness_from_design_file(path: str | Path) -> tuple[Matrix6, PositiveVec6 
             )
         design = design_from_document(doc)
         result = DesignResultFile.model_validate(
-            {"stiffness_matrix": _floats(design.stiffness_matrix), "range": _floats(design.range)}
+            {
+                "stiffness_matrix": _floats(design.stiffness_matrix),
+                "range": _floats(design.range),
+                "prestress_wrench": _floats(design.prestress_wrench),
+            }
         )
     else:
         result = validate(doc, DesignResultFile)
-    return result.stiffness_matrix, result.range
+    return result.stiffness_matrix, result.range, result.prestress_wrench
 
 
 def sensor_file_text(design: SensorDesign, source: str) -> str:
@@ -166,6 +176,7 @@ def sensor_file_data(design: SensorDesign) -> dict[str, Any]:
         "compliance_matrix": _floats(design.compliance_matrix),
         "range": _floats(design.range),
         "load_at_range": _floats(design.load_at_range),
+        "prestress_wrench": _floats(design.prestress_wrench),
         "springs": {
             "count": len(design.positions),
             "axial_stiffness": design.axial_stiffness,

@@ -97,6 +97,9 @@ class SensorDesign:
             by its full range (for j = α, β, γ the tolerable moments of (34)-(36)).
         prestress_force: (n,) axial force of each spring on the moving flange along +x at zero
             deflection that carries the tool weight [N] (negative: holding the tool up).
+        prestress_wrench: the wrench of those forces on the moving flange at the sensor centre,
+            sensor frame [N, N m]: at zero deflection it holds the tool weight of the spec's
+            orientation (`tool.gravity`), up to `weight_not_prestressed`.
         nut_travel: (n,) shift of each spring's nut (its seat on the fixed side) along +x that
             sets `prestress_force` [m].
         weight_not_prestressed: the part of the weight wrench that axial pre-stress cannot
@@ -120,6 +123,7 @@ class SensorDesign:
     range: np.ndarray
     load_at_range: np.ndarray
     prestress_force: np.ndarray
+    prestress_wrench: np.ndarray
     nut_travel: np.ndarray
     weight_not_prestressed: np.ndarray
     axial_travel: np.ndarray
@@ -313,6 +317,7 @@ def design_sensor(spec: SensorDesignSpec) -> SensorDesign:
         range=sensor_range,
         load_at_range=load_at_range,
         prestress_force=prestress,
+        prestress_wrench=axial_wrenches @ prestress,
         nut_travel=nut_travel,
         weight_not_prestressed=weight_not_prestressed,
         axial_travel=axial_travel,

@@ -83,7 +83,7 @@ CASES = [
     _diverges(
         "runs-servo-bandwidth-100hz", "robot.servo.bandwidth=100", quantity="sensor deflection"
     ),
-    _diverges("runs-tiny-tool-mass", "tool.mass=0.001", quantity="sensor deflection"),
+    _diverges("runs-tiny-tool-mass", "tool.mass=0.001", quantity="plant state"),
     _diverges("runs-absurd-tool-mass", "tool.mass=1e300", quantity="plant state"),
     _diverges(
         "runs-very-soft-sensor",
@@ -97,7 +97,7 @@ CASES = [
         "sensor.stiffness_diagonal=[1e5, 1e5, 1e5, 100, 100, 100]",
         quantity="sensor deflection",
     ),
-    _diverges("runs-no-drive-inertia", "robot.armature=null", quantity="sensor deflection"),
+    _diverges("runs-no-drive-inertia", "robot.armature=null", quantity="plant state"),
     _diverges(
         "runs-rigid-contact", "contact.stiffness=1e12", quantity="sensor deflection", duration="1"
     ),
@@ -150,7 +150,8 @@ CASES = [
             *_sets("task.duration=0.5", "tool.mass=0.001"),
         ),
         exit_code=1,
-        message=FAILED + "sensor deflection",
+        # the springs' pre-stress, set for the 60 kg tool, throws the 1 g one off at once
+        message=FAILED + "plant state",
         leaves=RUN,
     ),
     # -- outcomes that did not happen: said so, flagged, not failed ---------------------------

@@ -39,8 +39,9 @@ REPO = Path(__file__).resolve().parents[2]
 DIVERGING = {
     # A 2 kHz position loop at a 1 kHz servo step: the integration blows up at once.
     "servo-bandwidth": (["robot.servo.bandwidth=2000"], "plant state"),
-    # A 1 g tool on the stiff sensor rings far above what a 1 ms step integrates.
-    "tiny-tool-mass": (["tool.mass=0.001"], "sensor deflection"),
+    # A 1 g tool on the stiff sensor rings far above what a 1 ms step integrates; the springs'
+    # pre-stress, set for the design's 60 kg tool, throws it off in the first step.
+    "tiny-tool-mass": (["tool.mass=0.001"], "plant state"),
     # A sensor 1000 times softer than the §5 design: the 60 kg tool sags past its range.
     "soft-sensor": (
         ["sensor.design=null", "sensor.stiffness_diagonal=[1000, 1000, 1000, 10, 10, 10]"],
@@ -371,10 +372,13 @@ def test_a_contact_declared_on_noise_is_flagged() -> None:
 
 def test_a_missed_force_is_flagged_not_failed_and_the_tolerance_is_configurable() -> None:
     """Form fit with the per-axis compliance model presses about twice the desired force
-    (docs/results/form-fit.md): a true miss, flagged; with a tolerance of 150 % it is not."""
+    (docs/results/form-fit.md): a true miss, flagged with the force and the tolerance; with a
+    tolerance of 150 % it is not."""
     run = fcctl.simulate("paper/form_fit")
     metrics = run["none"].metrics
     assert run.status == "complete" and metrics["normal_force_final_error"] > 0.9
-    assert "+100." in metrics["flags"]["force_error"] and "20 %" in metrics["flags"]["force_error"]
+    error = 100.0 * metrics["normal_force_final_error"]
+    assert f"+{error:.1f} %" in metrics["flags"]["force_error"]
+    assert "20 %" in metrics["flags"]["force_error"]
     lenient = fcctl.simulate("paper/form_fit", overrides={"task.force_tolerance": 1.5})
     assert lenient["none"].metrics["flags"] == {}

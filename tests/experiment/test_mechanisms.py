@@ -123,22 +123,23 @@ def test_form_fit_presses_by_the_factor_of_the_held_lateral_motion() -> None:
     newton, while the per-axis tcp model (`tcp_diagonal`) commands the offset c_zz f_d; so the
     force is f_d / (1 − c_xz² / (c_xx c_zz)): 2.14 f_d for the shipped set-up (the form-fit
     overshoot of docs/results/form-fit.md). In point-surface contact nothing supplies f_x,
-    and the same condition is the x drift of §4. Stage 4.4 keeps the tool's orientation,
-    where the linear statics hold; without compensation the evasive rotation changes the
-    geometry as it goes (2.0 f_d after 12 s).
+    and the same condition is the x drift of §4, which here carries the screw to the wall.
+    Stage 4.2 keeps the tool's orientation ((28)), where the linear statics hold; without
+    compensation the evasive rotation changes the geometry as it goes (2.0 f_d after 12 s),
+    and with (29) (4.3, 4.4) the x drift stops before the wall.
 
     Tolerance 1 % (as the calibrated check in test_paper_findings.py): the sensor noise and
     the friction of the screw in the hole.
     """
     s = Statics("paper/form_fit")
-    metrics = _metrics("paper/form_fit", "4.4")
+    metrics = _metrics("paper/form_fit", "4.2")
     ratio = metrics["normal_force_final_mean_N"] / metrics["desired_normal_force_N"]
     assert ratio == pytest.approx(1.0 / (1.0 - s.c_xz**2 / (s.c_xx * s.c_zz)), rel=0.01)
 
 
 def test_full_contact_reports_when_the_tilted_face_comes_to_lie_flat() -> None:
-    """Full contact on an object tilted by 10 mrad (configs/examples/full_contact.yaml): until
-    the tool's face lies on the object's it rides on the face's edge, so the face carries the
+    """Full contact on an object tilted by 10 mrad (configs/examples/full_contact_tilted.yaml):
+    until the tool's face lies on the object's it rides on the face's edge, so the face carries the
     largest torque it can, f_n × r (r = `contact.face_radius`: beyond it the face lifts at one
     edge), and the summary says when the face came within 1 mrad (`alignment_time_s`, from
     contact) and the angle left at the end.
@@ -148,7 +149,7 @@ def test_full_contact_reports_when_the_tilted_face_comes_to_lie_flat() -> None:
     is still tilted by more than 2 mrad (the edge torque saturates the tilt spring, 5e5 N m/rad,
     for any tilt above f_n r / k ≈ 0.03 mrad).
     """
-    loaded = load_experiment("examples/full_contact")
+    loaded = load_experiment("examples/full_contact_tilted")
     run = fcctl.simulate(loaded.config, stage="none")
     stage = run["none"]
     metrics, record = stage.metrics, stage.signals.record
@@ -178,6 +179,6 @@ def test_full_contact_reports_when_the_tilted_face_comes_to_lie_flat() -> None:
 
 
 def test_a_face_that_never_comes_to_lie_flat_has_no_alignment_time() -> None:
-    metrics = _metrics("examples/full_contact", "none", **{"task.duration": 3.0})
+    metrics = _metrics("examples/full_contact_tilted", "none", **{"task.duration": 3.0})
     assert metrics["alignment_time_s"] is None
     assert metrics["alignment_error_mrad_end"] > 1.0

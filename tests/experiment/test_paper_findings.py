@@ -89,7 +89,10 @@ def test_form_fit_bounds_the_x_drift_and_the_tilt(point_surface) -> None:
     # The per-axis compliance model presses much harder in form fit: the wall takes the
     # lateral force f_x = −(c_xz/c_xx) f_z, which changes the z reading by c_zx f_x, so that
     # f_z = f_d / (1 − c_xz² / (c_xx c_zz)) (the paper's "m_y is partially compensated by f_x").
-    # The statics hold with the orientation kept (stage 4.3); in `none` the tool also tilts.
+    # The statics hold with the orientation kept by (28) (stage 4.2); in `none` the tool also
+    # tilts. With (29) (stages 4.3, 4.4) the x drift stops before the screw reaches the wall:
+    # no lateral force, the desired force (the paper's "especially without the compensation
+    # according to Section 4.3").
     from fcctl.control.compliance import assumed_compliance
     from fcctl.model.arm import MountGeometry
     from fcctl.plant.multibody import sensor_stiffness
@@ -100,9 +103,14 @@ def test_form_fit_bounds_the_x_drift_and_the_tilt(point_surface) -> None:
     predicted = 100.0 / (1.0 - C[0, 2] ** 2 / (C[0, 0] * C[2, 2]))
     assert predicted > 200.0
     _, held = measure_stage(
-        load_experiment(CONFIGS / "paper" / "form_fit.yaml", ["controller.stage=4.3"]).config
+        load_experiment(CONFIGS / "paper" / "form_fit.yaml", ["controller.stage=4.2"]).config
     )
     assert held["normal_force_final_mean_N"] == pytest.approx(predicted, rel=0.01)
+    _, inhibited = measure_stage(
+        load_experiment(CONFIGS / "paper" / "form_fit.yaml", ["controller.stage=4.3"]).config
+    )
+    assert abs(inhibited["real_x_mm_end"]) < 1e3 * config.contact.backlash
+    assert abs(inhibited["normal_force_final_error"]) < 0.05
 
 
 def _goal_pose(orientation_check: bool) -> tuple[dict, np.ndarray, np.ndarray]:
@@ -130,7 +138,8 @@ def test_no_oscillation_in_full_contact_thanks_to_condition_2() -> None:
     assert delta_on.max() < 0.05
     assert on["real_beta_mrad_end"] == pytest.approx(2.0, abs=0.05)
     assert abs(torque_on.mean()) < 0.5
-    assert np.mean(delta_off > 0.1) > 0.05  # δ keeps coming back
+    pulses = delta_off > 0.1
+    assert np.count_nonzero(pulses[1:] & ~pulses[:-1]) >= 10  # δ keeps coming back (9 s)
     assert torque_off.std() > 2.0 * torque_on.std()
     spectrum = np.abs(np.fft.rfft(torque_off - torque_off.mean()))
     freqs = np.fft.rfftfreq(len(torque_off), 0.01)

@@ -36,11 +36,16 @@ def full_contact() -> tuple[StageRecord, dict]:
 
 
 def test_full_contact_settles_on_the_force_and_follows_the_tilted_object(full_contact) -> None:
-    """9a: within 2 % of the desired force, no sustained oscillation, and the tcp orientation
-    follows the object, tilted by 10 mrad about y, to within 0.5 mrad."""
+    """9a: within 2 % of the desired force at the end and within 5 % over the whole hold (each
+    interface period's mean), no sustained oscillation, and the tcp orientation follows the
+    object, tilted by 1 mrad about y, to within 0.05 mrad."""
     record, m = full_contact
     assert m["status"] == "complete"
     assert abs(m["normal_force_final_error"]) < 0.02
+    hold = record.plant_time >= m["hold_start_s"]
+    held = -record.contact_wrench_tcp[hold, 2]
+    periods = held[: len(held) - len(held) % 10].reshape(-1, 10).mean(axis=1)
+    assert np.abs(periods / m["desired_normal_force_N"] - 1.0).max() < 0.05
     # No sustained oscillation: the force ripple in the last 2 s is a fraction of a percent
     # and does not grow (compare the two halves of the window).
     t = record.plant_time
@@ -48,9 +53,9 @@ def test_full_contact_settles_on_the_force_and_follows_the_tilted_object(full_co
     first, second = f[(t >= 10.0) & (t < 11.0)], f[t >= 11.0]
     assert second.std() < 0.015 * m["desired_normal_force_N"]
     assert second.std() < 1.5 * first.std()
-    tilt = 0.010
+    tilt = load_experiment(CONFIGS / "examples" / "full_contact.yaml").config.contact.object
     real_beta = m["real_beta_mrad_end"] * 1e-3  # real tcp against the reference pose
-    assert abs(real_beta - tilt) < 0.5e-3
+    assert abs(real_beta - tilt.offset.rotvec[1]) < 0.05e-3
 
 
 def test_point_surface_without_compensation_holds_the_force_and_drifts(point_surface) -> None:

@@ -124,12 +124,14 @@ def test_an_existing_run_directory_is_not_overwritten(tmp_path: Path) -> None:
 
 def test_a_diverging_run_stops_with_exit_1_and_is_marked_failed(tmp_path: Path) -> None:
     """Without the drives' reflected inertia the wrist servo exceeds the explicit damping
-    limit of the integrator: the run diverges and must say when and what."""
+    limit of the integrator: the run diverges and must say when and what (the plant state or
+    the sensor deflection, whichever of the two per-cycle checks trips first)."""
     out = tmp_path / "run"
     proc = _fcctl("simulate", "--out", str(out), "--set", "robot.armature=null", cwd=tmp_path)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 1, err
-    assert "run failed: t = " in err and "sensor deflection" in err and "diverged" in err
+    assert "run failed: t = " in err and "diverged" in err
+    assert "sensor deflection" in err or "plant state: state is not finite" in err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "failed"
     assert summary["stages"]["none"]["status"] == "failed"

@@ -257,7 +257,7 @@ def test_exaggerated_frame_is_the_deflection_twist_times_the_factor(bag: Path) -
             assert np.all(np.r_[position, angle] <= bound)
             compared += 1
     assert compared > 10
-    assert tilt > 0.01  # the tilt of a ~1 mrad deflection shows
+    assert tilt > 0.005  # the ~1 mrad tilt of the push (c_β d_x f) shows, 100 times
 
 
 # -- requirement: readable by rosbags and by the mcap reader's ROS 2 decoder ----------------

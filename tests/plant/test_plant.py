@@ -68,8 +68,10 @@ def test_static_deflection_is_compliance_times_wrench(gravity, stiffer, engine) 
 
 def _contact_run(substeps: int, engine: str) -> dict[str, float]:
     """The default approach and press (10 mm/s onto the surface, 100 N) for 3 s: the tip's
-    first contact [s], the peak contact force (the impact, the tool bounces once) [N], how
-    long the first touch lasts [s] and the steady force of the last second [N]."""
+    first contact [s], the peak contact force of the first touch (the impact; the tool
+    bounces a few times before it stays, and each bounce starts from the integration error of
+    the one before, so only the first has the bound of the test below) [N], how long the
+    first touch lasts [s] and the steady force of the last second [N]."""
     loaded = load_experiment(
         None, ["task.duration=3.0", f"plant.substeps={substeps}", f"plant.engine={engine}"]
     )
@@ -80,7 +82,7 @@ def _contact_run(substeps: int, engine: str) -> dict[str, float]:
     released = first + int(np.flatnonzero(~touching[first:])[0])
     return {
         "first_contact": float(record.plant_time[first]),
-        "peak": float(force.max()),
+        "peak": float(force[first:released].max()),
         "touch": float(record.plant_time[released] - record.plant_time[first]),
         "steady": float(force[record.plant_time >= 2.0].mean()),
     }

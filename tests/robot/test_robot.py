@@ -77,14 +77,16 @@ def test_the_servo_lags_where_the_ideal_robot_does_not() -> None:
 
 
 def test_a_saturated_reading_is_reported_not_silently_clipped() -> None:
-    """A sensor range below the tool's gravity deflection (0.3 mm along x): every reading of x
-    is saturated; the run flags it in the record (and the log) and counts it in the summary."""
+    """A sensor range below the tool's gravity deflection (0.3 mm along x, on springs without
+    pre-stress): every reading of x is saturated; the run flags it in the record (and the log)
+    and counts it in the summary."""
     from fcctl.experiment.run_dir import measure_stage
 
     config = load_experiment(
         None,
         [
             "sensor.range=[0.2e-3, 2e-3, 2e-3, 0.0349, 0.0349, 0.0349]",
+            "sensor.prestress=[0, 0, 0, 0, 0, 0]",
             "task.duration=1.0",
             "contact.type=none",
         ],
@@ -119,13 +121,16 @@ def test_the_reading_is_as_old_as_the_sensor_latency() -> None:
 
 
 def test_ideal_mode_keeps_the_arm_on_the_command_and_the_tool_dynamic() -> None:
-    setup = SimulatedWorld(load_experiment(None, ["robot.mode=ideal"]).config)
+    setup = SimulatedWorld(
+        load_experiment(None, ["robot.mode=ideal", "sensor.prestress=[0, 0, 0, 0, 0, 0]"]).config
+    )
     plant = setup.plant
     hold = np.stack((setup.q0, np.zeros(6), np.zeros(6)))
     n = plant.ids.n_arm
     # At rest the tool hangs on the sensor's x spring (sensor x points down at the start
-    # pose): x_rest = m g / k_x = 60 kg · 9.81 m/s² / 1.95e6 N/m = 3.0185e-4 m (tool.mass,
-    # plant.gravity, sensor.stiffness_matrix[0][0] of the default config).
+    # pose; springs without pre-stress): x_rest = m g / k_x = 60 kg · 9.81 m/s² / 1.95e6 N/m
+    # = 3.0185e-4 m (tool.mass, plant.gravity, sensor.stiffness_matrix[0][0] of the default
+    # config).
     x_rest = 60.0 * 9.81 / 1.95e6
     assert pin.XYZQUATToSE3(plant.q[n:]).translation[0] == pytest.approx(x_rest, abs=1e-9)
     amplitude = 1e-4
