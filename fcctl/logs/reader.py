@@ -1,10 +1,13 @@
 """Reading stage bags back: `read_stage` into a `StageRecord`, `read_topic` as messages.
 
-`read_stage` reads the raw messages with rosbags' rosbag2 `Reader` and decodes each topic in
-bulk with the same `CdrLayout` the writer encoded it with (`fcctl.logs.topics`): the messages
-of a topic are laid out identically, so the topic's bytes are one array of rows viewed as
-columns. A topic whose messages do not match the layout (not written by `write_stage`) is
-deserialized message by message with rosbags instead, to the same columns.
+`read_stage` reads the raw messages of each topic in bulk from the bag's MCAP file
+(`fcctl.logs.mcap_file.read_mcap`: the summary's chunk index, each chunk decompressed once, the
+message indexes), or, for a bag that reader does not take (another writer's layout, several
+files), with rosbags' rosbag2 `Reader`. Each topic is then decoded in bulk with the same
+`CdrLayout` the writer encoded it with (`fcctl.logs.topics`): the messages of a topic are laid
+out identically, so the topic's bytes are one array of rows viewed as columns. A topic whose
+messages do not match the layout (not written by `write_stage`) is deserialized message by
+message with rosbags instead, to the same columns.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from ruamel.yaml import YAML, YAMLError
 
 from fcctl.logs.cdr import PRIMITIVE_DTYPES, CdrLayout
 from fcctl.logs.errors import LogError
+from fcctl.logs.mcap_file import ChannelMessages, read_mcap
 from fcctl.logs.topics import (
     ALL_TOPICS,
     KEY_JOINT_NAMES,
@@ -52,17 +56,21 @@ def read_stage(path: Path) -> StageRecord:
         LogError: the bag cannot be read, lacks a topic of `TOPICS` or fcctl's custom_data.
     """
     path = Path(path)
-    custom = _custom_data_of(path)
+    custom, files = _metadata_of(path)
     raw = _read_raw(
-        path, [t.name for t in TOPICS], [t.name for t in ALL_TOPICS if t.group is not None]
+        path,
+        files,
+        [t.name for t in TOPICS],
+        [t.name for t in ALL_TOPICS if t.group is not None],
     )
     store = typestore()
     try:
         stage, status, message = custom[KEY_STAGE], custom[KEY_STATUS], custom[KEY_MESSAGE]
         joint_names = tuple(json.loads(custom[KEY_JOINT_NAMES]))
-        joint_messages = raw["/joint_states"][1]
-        if joint_messages:  # the names the messages carry
-            first: Any = store.deserialize_cdr(joint_messages[0], "sensor_msgs/msg/JointState")
+        joint_states = raw["/joint_states"]
+        if len(joint_states.stamps_ns):  # the names the messages carry
+            data = joint_states.data[: joint_states.offsets[1]]
+            first: Any = store.deserialize_cdr(data, "sensor_msgs/msg/JointState")
             joint_names = tuple(first.name)
     except (KeyError, TypeError, ValueError) as exc:
         raise LogError(f"{path}: custom_data lacks fcctl's keys or is malformed: {exc}") from exc
@@ -71,13 +79,13 @@ def read_stage(path: Path) -> StageRecord:
     arrays: dict[str, np.ndarray] = {}
     for rate, name in TIME.items():
         clock = next(t for t in TOPICS if t.plant_rate == (rate == PLANT))
-        arrays[name] = raw[clock.name][0] / 1e9
+        arrays[name] = raw[clock.name].stamps_ns / 1e9
     for topic in ALL_TOPICS:
         if topic.name not in raw:
             continue  # an optional group that was not recorded
         layout = topic.layout(store, stage, joint_names)
-        columns = _columns(topic, layout, raw[topic.name][1], path)
-        n = len(raw[topic.name][0])
+        columns = _columns(topic, layout, raw[topic.name], path)
+        n = len(raw[topic.name].stamps_ns)
         for binding in topic.bindings(layout, joint_count):
             signal = binding.signal
             shape = signal.sample_shape(joint_count)
@@ -101,17 +109,17 @@ def read_stage(path: Path) -> StageRecord:
 
 
 def _columns(
-    topic: Topic, layout: CdrLayout, messages: Sequence[bytes], path: Path
+    topic: Topic, layout: CdrLayout, raw: ChannelMessages, path: Path
 ) -> dict[str, np.ndarray]:
     """The layout's columns of a topic's raw messages: decoded in bulk when they have the
     layout, else deserialized one by one."""
     try:
-        return layout.decode(b"".join(messages), len(messages))
+        return layout.decode(raw.data, len(raw.stamps_ns))
     except LogError:
         pass
     store = typestore()
     try:
-        decoded = [store.deserialize_cdr(m, topic.msgtype) for m in messages]
+        decoded = [store.deserialize_cdr(m, topic.msgtype) for m in raw.messages()]
         return {
             column: np.array(
                 [_walk(m, column.split(".")) for m in decoded],
@@ -134,24 +142,40 @@ def _walk(message: Any, names: Sequence[str]) -> Any:
 
 
 def _read_raw(
-    path: Path, names: Sequence[str], optional: Sequence[str] = ()
-) -> dict[str, tuple[np.ndarray, list[bytes]]]:
-    """Log times [ns] and raw messages of each topic in `names`, and of those in `optional`
-    that the bag has, in one pass over the bag."""
+    path: Path, files: Sequence[str], names: Sequence[str], optional: Sequence[str] = ()
+) -> dict[str, ChannelMessages]:
+    """Log times and raw messages of each topic in `names`, and of those in `optional` that
+    the bag has: in bulk from its MCAP file (`read_mcap`), or, for a bag of another shape,
+    through rosbags' Reader."""
+    wanted = {*names, *optional}
+    found = read_mcap(path / files[0], wanted) if len(files) == 1 else None
+    if found is None:
+        found = _read_raw_rosbags(path, wanted)
+    if missing := sorted(set(names) - found.keys()):
+        raise LogError(f"{path}: no topic {', '.join(missing)} in the bag")
+    return found
+
+
+def _read_raw_rosbags(path: Path, topics: set[str]) -> dict[str, ChannelMessages]:
+    """`_read_raw` through rosbags' Reader: any rosbag2 bag it reads."""
     try:
         with Reader(path) as reader:
-            wanted = [c for c in reader.connections if c.topic in {*names, *optional}]
-            present = {c.topic for c in wanted}
-            if missing := sorted(set(names) - present):
-                raise LogError(f"{path}: no topic {', '.join(missing)} in the bag")
-            stamps: dict[str, list[int]] = {n: [] for n in (*names, *optional) if n in present}
-            messages: dict[str, list[bytes]] = {n: [] for n in stamps}
+            wanted = [c for c in reader.connections if c.topic in topics]
+            msgtypes = {c.topic: c.msgtype for c in wanted}
+            stamps: dict[str, list[int]] = {n: [] for n in msgtypes}
+            messages: dict[str, list[bytes]] = {n: [] for n in msgtypes}
             for connection, stamp, raw in reader.messages(connections=wanted):
                 stamps[connection.topic].append(stamp)
                 messages[connection.topic].append(raw)
     except (ReaderError, OSError) as exc:
         raise LogError(f"cannot read the bag {path}: {exc}") from exc
-    return {n: (np.array(stamps[n], dtype=np.int64), messages[n]) for n in stamps}
+    found = {}
+    for name, msgtype in msgtypes.items():
+        offsets = np.zeros(len(messages[name]) + 1, dtype=np.int64)
+        np.cumsum([len(m) for m in messages[name]], out=offsets[1:])
+        times = np.array(stamps[name], dtype=np.int64)
+        found[name] = ChannelMessages(msgtype, times, b"".join(messages[name]), offsets)
+    return found
 
 
 def read_topic(path: Path, topic: str) -> tuple[np.ndarray, list[Any]]:
@@ -193,12 +217,49 @@ def pose_rows(messages: Sequence[Any]) -> np.ndarray:
     return np.array(rows, dtype=np.float64).reshape(-1, 7)
 
 
-def _custom_data_of(path: Path) -> dict[str, str]:
-    # rosbags' Reader keeps custom_data only in a private attribute; metadata.yaml is public.
+#: The keys of metadata.yaml `read_stage` needs (`_metadata_of`).
+_NEEDED = ("custom_data", "relative_file_paths")
+
+
+def _metadata_of(path: Path) -> tuple[dict[str, str], list[str]]:
+    """The bag's custom_data and the files it lists (metadata.yaml).
+
+    rosbags' Reader keeps custom_data only in a private attribute, so the file is read here.
+    Loading all of it with ruamel costs 0.05 s for a stage's (nine-tenths of it the topics'
+    QoS profiles); a file in rosbag2's block layout is cut into its top-level keys by their
+    indent first, and only the keys needed are loaded. Any other layout is loaded whole.
+    """
     metadata = path / "metadata.yaml"
     try:
-        loaded = YAML(typ="safe").load(metadata.read_text(encoding="utf-8"))
-        custom = loaded["rosbag2_bagfile_information"].get("custom_data") or {}
-    except (OSError, YAMLError, KeyError, TypeError, AttributeError) as exc:
+        text = metadata.read_text(encoding="utf-8")
+        try:
+            loaded = YAML(typ="safe").load(_needed_part(text))
+            info = loaded["rosbag2_bagfile_information"]
+            if not all(key in info for key in _NEEDED):
+                raise KeyError(_NEEDED)
+        except (YAMLError, KeyError, TypeError, ValueError):
+            info = YAML(typ="safe").load(text)["rosbag2_bagfile_information"]
+        custom = info.get("custom_data") or {}
+        files = [str(f) for f in info.get("relative_file_paths") or []]
+        return {str(k): str(v) for k, v in custom.items()}, files
+    except (OSError, YAMLError, KeyError, TypeError, AttributeError, ValueError) as exc:
         raise LogError(f"cannot read the bag metadata {metadata}: {exc}") from exc
-    return {str(k): str(v) for k, v in custom.items()}
+
+
+def _needed_part(text: str) -> str:
+    """The document with only the `_NEEDED` keys of ``rosbag2_bagfile_information``: a key at
+    indent 2 begins a part, which runs to the next one (deeper lines, sequence items at indent
+    2 and blank lines belong to it)."""
+    head, _, body = text.partition("\n")
+    if head != "rosbag2_bagfile_information:":
+        raise ValueError("not rosbag2's block layout")
+    kept = [head + "\n"]
+    keep = False
+    for line in body.splitlines(keepends=True):
+        if line.startswith("  ") and line[2:3] not in (" ", "-", "#", "\n", ""):
+            keep = line[2:].split(":", 1)[0] in _NEEDED
+        elif line.strip() and not line.startswith(" "):
+            raise ValueError("a second top-level key")
+        if keep:
+            kept.append(line)
+    return "".join(kept)

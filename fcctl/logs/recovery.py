@@ -4,9 +4,9 @@
 renames it into place when it is complete. A process killed meanwhile (SIGKILL, out of memory,
 power loss) leaves that staging directory behind, with an MCAP file that ends somewhere in the
 middle: no summary, no footer, no metadata.yaml, so neither rosbags nor ``mcap``'s seeking
-reader opens it. What it does hold is readable: the rosbags MCAP writer puts the schemas and
-channels into the first chunk and writes each chunk (1 MiB of messages) as it fills, so every
-chunk before the cut is whole.
+reader opens it. What it does hold is readable: the writer (`fcctl.logs.mcap_file`) puts the
+schemas and channels into the first chunk and writes the chunks (about 1 MiB of messages
+each) one after the other, so every chunk before the cut is whole.
 
 `partial_logs` finds those staging directories; `recover_bag` reads the whole chunks with
 ``mcap``'s stream reader (`NonSeekingReader`, which stops at the first incomplete record) and
@@ -20,18 +20,28 @@ and ``mcap`` read the result as they read any stage log.
 from __future__ import annotations
 
 import struct
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader
 from rosbags.typesys import TypesysError
 
+from fcctl.logs.cdr import EncodedMessages
 from fcctl.logs.errors import LogError
 from fcctl.logs.topics import JOINT_STATE
 from fcctl.logs.types import typestore
-from fcctl.logs.writer import PARTIAL_SUFFIX, BagWriter, custom_data, definition, staged_bag
+from fcctl.logs.writer import (
+    PARTIAL_SUFFIX,
+    _EncodedTopic,
+    custom_data,
+    definition,
+    staged_bag,
+    write_bag,
+)
 from fcctl.status import KILLED
 
 __all__ = ["PartialLog", "RecoveredLog", "partial_logs", "read_partial", "recover_bag"]
@@ -172,16 +182,22 @@ def recover_bag(
                 f"{partial.mcap}: {topic} has the message type {msgtype!r}, which is not one "
                 "of fcctl's logs"
             ) from None
-    with (
-        staged_bag(directory, name) as bag,
-        BagWriter(bag) as writer,
-    ):
-        for key, value in custom.items():
-            writer.set_custom_data(key, value)
-        connections = {
-            channel_id: writer.add_topic(topic, msgtype)
-            for channel_id, (topic, msgtype) in read.channels.items()
-        }
-        for channel_id, stamp, data in messages:
-            writer.write(connections[channel_id], stamp, data)
+    with staged_bag(directory, name) as bag:
+        write_bag(bag, _topics(read.channels, messages), custom)
     return RecoveredLog(directory / name, counts, messages[-1][1] / 1e9, read.stopped)
+
+
+def _topics(
+    channels: dict[int, tuple[str, str]], messages: Sequence[tuple[int, int, bytes]]
+) -> list[_EncodedTopic]:
+    """The messages per channel, in the channels' order, as the writer takes them (it merges
+    them into time order again, as the killed writer had them)."""
+    topics = []
+    for channel_id, (topic, msgtype) in channels.items():
+        mine = [(stamp, data) for channel, stamp, data in messages if channel == channel_id]
+        offsets = np.zeros(len(mine) + 1, dtype=np.int64)
+        np.cumsum([len(data) for _, data in mine], out=offsets[1:])
+        stamps = np.array([stamp for stamp, _ in mine], dtype=np.int64)
+        encoded = EncodedMessages(b"".join(data for _, data in mine), offsets)
+        topics.append(_EncodedTopic(topic, msgtype, stamps, encoded))
+    return topics

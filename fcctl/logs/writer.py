@@ -1,9 +1,10 @@
 """Writing one stage as a rosbag2 directory (MCAP storage, CDR, ros2msg schemas).
 
 `write_stage` checks the record against the signal table, encodes every topic in bulk with its
-`CdrLayout` (`fcctl.logs.topics`) and writes the messages through the rosbags `Writer` in one
-pass, in global time order. Timestamps are simulation time in ns, and every message's header
-stamp equals its log time.
+`CdrLayout` (`fcctl.logs.topics`) and writes the bag in bulk too: the MCAP file with its
+messages in global time order and zstd-compressed chunks (`fcctl.logs.mcap_file`), and the
+metadata.yaml rosbags' `Writer` would write for it (`fcctl.logs.mcap_metadata`). Timestamps are
+simulation time in ns, and every message's header stamp equals its log time.
 
 A failed write leaves no directory at the target: the bag is written into a fresh staging
 directory ``<directory>/<name>.<random>.partial/<name>/`` (so that the MCAP file inside is
@@ -14,7 +15,6 @@ staging directory is deleted on any error. A process killed mid-write leaves onl
 
 from __future__ import annotations
 
-import gc
 import json
 import shutil
 import tempfile
@@ -34,10 +34,12 @@ from rosbags.interfaces import (
     QosReliability,
     QosTime,
 )
-from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 
+from fcctl import __version__
 from fcctl.logs.cdr import EncodedMessages
 from fcctl.logs.errors import LogError
+from fcctl.logs.mcap_file import ChannelData, write_mcap
+from fcctl.logs.mcap_metadata import TopicInfo, bag_metadata, dump, qos_text
 from fcctl.logs.scene import ROBOT_DESCRIPTION, TF_STATIC, Scene, encode_scene
 from fcctl.logs.topics import (
     ALL_TOPICS,
@@ -55,10 +57,12 @@ from fcctl.logs.types import typestore
 from fcctl.signals import CONTROLLER, OPTIONAL_GROUPS, PLANT, PLANT_RATE, SIGNALS, TIME, Signal
 
 if TYPE_CHECKING:
-    from rosbags.interfaces import Connection
     from rosbags.typesys.store import Typestore
 
     from fcctl.signals import StageRecord
+
+# rosbags' start time of a bag without messages.
+_NO_MESSAGE = 2**63 - 1
 
 # Highest stamp a builtin_interfaces/Time holds (int32 seconds).
 _MAX_TIME = float(2**31 - 1)
@@ -113,7 +117,7 @@ def write_stage(
     if scene is not None:
         encoded += _encode_scene(scene, encoded, store)
     with staged_bag(directory, name) as bag:
-        _write_bag(bag, encoded, _custom_data(record, int(plant_decimation)))
+        write_bag(bag, encoded, _custom_data(record, int(plant_decimation)))
     return target
 
 
@@ -143,7 +147,7 @@ def staged_bag(directory: Path, name: str) -> Iterator[Path]:
         if target.exists() or target.is_symlink():
             raise LogError(f"{target} appeared while writing; not overwriting it")
         bag.rename(target)
-    except (OSError, WriterError) as exc:
+    except OSError as exc:
         shutil.rmtree(staging, ignore_errors=True)
         raise LogError(f"writing the bag {target} failed: {exc}") from exc
     except BaseException:
@@ -211,36 +215,46 @@ def _encode_scene(
     ]
 
 
-def _write_bag(bag: Path, encoded: Sequence[_EncodedTopic], custom_data: dict[str, str]) -> None:
-    """Write all messages through the rosbags Writer, merged into global time order."""
-    stamps = np.concatenate([e.stamps_ns for e in encoded])
-    topic_index = np.concatenate(
-        [np.full(len(e.stamps_ns), i, dtype=np.int64) for i, e in enumerate(encoded)]
-    )
-    bases = np.cumsum([0] + [len(e.messages.data) for e in encoded[:-1]])
-    starts = np.concatenate(
-        [e.messages.offsets[:-1] + b for e, b in zip(encoded, bases, strict=True)]
-    )
-    ends = np.concatenate([e.messages.offsets[1:] + b for e, b in zip(encoded, bases, strict=True)])
-    data = memoryview(b"".join(e.messages.data for e in encoded))
-    # Stable sort of sorted runs: equal stamps keep topic order, each topic its own order.
-    order = np.argsort(stamps, kind="stable")
+def write_bag(bag: Path, encoded: Sequence[_EncodedTopic], custom_data: dict[str, str]) -> None:
+    """Write the bag directory `bag` (which must not exist): its MCAP file, every message in
+    global time order (equal stamps in topic order), then metadata.yaml.
 
-    with BagWriter(bag) as writer:
-        for key, value in custom_data.items():
-            writer.set_custom_data(key, value)
-        connections = [writer.add_topic(e.name, e.msgtype) for e in encoded]
-        ordered = [connections[i] for i in topic_index[order].tolist()]
-        write = writer.write
-        with _gc_paused():
-            for connection, stamp, start, end in zip(
-                ordered,
-                stamps[order].tolist(),
-                starts[order].tolist(),
-                ends[order].tolist(),
-                strict=True,
-            ):
-                write(connection, stamp, data[start:end])
+    Raises:
+        OSError: `bag` exists or cannot be written.
+    """
+    mcap_name = f"{bag.name}.mcap"
+    topics = [
+        TopicInfo(
+            e.name, e.msgtype, definition(e.msgtype)[1], offered_qos(e.name), len(e.stamps_ns)
+        )
+        for e in encoded
+    ]
+    stamps = [e.stamps_ns for e in encoded if len(e.stamps_ns)]
+    start = min((int(s[0]) for s in stamps), default=_NO_MESSAGE)  # each topic is sorted
+    end = max((int(s[-1]) for s in stamps), default=0)
+    info = bag_metadata(mcap_name, topics, start, end, custom_data, ROS_DISTRO)
+    # The copy in the MCAP file is what rosbags writes there: its own name as ros_distro.
+    embedded = dump(info | {"ros_distro": "rosbags"}).strip()
+    channels = [
+        ChannelData(
+            e.name,
+            e.msgtype,
+            definition(e.msgtype)[0].encode(),
+            {"offered_qos_profiles": qos_text(t.qos)},
+            e.stamps_ns,
+            e.messages.data,
+            e.messages.offsets,
+        )
+        for e, t in zip(encoded, topics, strict=True)
+    ]
+    bag.mkdir(mode=0o755)
+    write_mcap(
+        bag / mcap_name,
+        channels,
+        [("rosbag2", {"serialized_metadata": embedded})],
+        library=f"fcctl-{__version__}",
+    )
+    (bag / "metadata.yaml").write_text(dump({"rosbag2_bagfile_information": info}), "utf-8")
 
 
 #: ``ros_distro`` of metadata.yaml: the ROS 2 distribution whose bag format the logs are in
@@ -257,13 +271,14 @@ LATCHED_TOPICS = frozenset({TF_STATIC, ROBOT_DESCRIPTION})
 _INFINITE = QosTime(sec=9223372036, nsec=854775807)
 
 
-def offered_qos(topic: str) -> list[Qos]:
+@cache
+def offered_qos(topic: str) -> tuple[Qos, ...]:
     """The QoS profile list of a topic's ``offered_qos_profiles`` (one publisher): reliable,
     volatile, or transient-local for `LATCHED_TOPICS`, as ``ros2 bag record`` would have
     stored it, so that ``ros2 bag play`` publishes the topic with that durability."""
     latched = topic in LATCHED_TOPICS
     durability = QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE
-    return [
+    return (
         Qos(
             history=QosHistory.UNKNOWN,
             depth=0,
@@ -274,54 +289,8 @@ def offered_qos(topic: str) -> list[Qos]:
             liveliness=QosLiveliness.AUTOMATIC,
             liveliness_lease_duration=_INFINITE,
             avoid_ros_namespace_conventions=False,
-        )
-    ]
-
-
-class BagWriter(Writer):
-    """The rosbags writer as fcctl writes a stage bag (and its recovery): rosbag2 version 9,
-    MCAP storage, each topic with its message definition, RIHS01 hash and QoS
-    (`offered_qos`), and ``ros_distro`` `ROS_DISTRO` in metadata.yaml.
-
-    This is the one place the bag's metadata is made beyond what rosbags writes by itself.
-    """
-
-    def __init__(self, path: Path) -> None:
-        super().__init__(path, version=9, storage_plugin=StoragePlugin.MCAP)
-
-    def add_topic(self, topic: str, msgtype: str) -> Connection:
-        """Add the connection of `topic` with fcctl's definition of `msgtype` and its QoS."""
-        msgdef, rihs01 = definition(msgtype)
-        return self.add_connection(
-            topic, msgtype, msgdef=msgdef, rihs01=rihs01, offered_qos_profiles=offered_qos(topic)
-        )
-
-    def close(self) -> None:
-        """Finish the bag, then set ``ros_distro`` in metadata.yaml (rosbags writes its own
-        name there; the line is replaced, nothing else of the file changes)."""
-        super().close()
-        text = self.metapath.read_text(encoding="utf-8")
-        line = "  ros_distro: rosbags\n"
-        if text.count(line) != 1:
-            raise WriterError(f"{self.metapath}: no single ros_distro line to fill in")
-        self.metapath.write_text(text.replace(line, f"  ros_distro: {ROS_DISTRO}\n"), "utf-8")
-
-
-@contextmanager
-def _gc_paused() -> Iterator[None]:
-    """Pause the cyclic garbage collector, restoring its previous state afterwards.
-
-    The writer allocates a few small acyclic objects per message (~200 k per 12 s stage);
-    they trigger collections that traverse the whole heap of the simulation process and find
-    nothing. Pausing saves a few percent here and removes the slow outliers.
-    """
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if enabled:
-            gc.enable()
+        ),
+    )
 
 
 @cache

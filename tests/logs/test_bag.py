@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
-from rosbags.rosbag2 import Writer
 
 from fcctl.logs import (
     CONTROLLER_STATE,
     TOPICS,
     LogError,
+    mcap_file,
     read_stage,
     read_topic,
     typestore,
@@ -380,23 +380,38 @@ def test_bad_record_is_refused_naming_the_field(
     assert list(tmp_path.iterdir()) == []
 
 
+class _FailingFile:
+    """A file whose writes fail part of the way through (a full disk) or are interrupted."""
+
+    def __init__(self, path: Path, mode: str, error: BaseException) -> None:
+        self._file = open(path, mode)  # noqa: SIM115 (closed in __exit__)
+        self._error = error
+
+    def __enter__(self) -> _FailingFile:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._file.close()
+
+    def writelines(self, parts: Any) -> None:
+        parts = list(parts)
+        self._file.writelines(parts[: len(parts) // 2])  # half of the file is on the disk
+        raise self._error
+
+
 def test_failure_mid_write_leaves_no_bag_and_no_staging(
     record: StageRecord, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    calls = 0
-    original = Writer.write
+    opened: list[Path] = []
 
-    def failing_write(self: Writer, *args: Any) -> None:
-        nonlocal calls
-        calls += 1
-        if calls == 1000:
-            raise OSError(28, "No space left on device")
-        original(self, *args)
+    def full_disk(path: Path, mode: str) -> _FailingFile:
+        opened.append(path)
+        return _FailingFile(path, mode, OSError(28, "No space left on device"))
 
-    monkeypatch.setattr(Writer, "write", failing_write)
+    monkeypatch.setattr(mcap_file, "open", full_disk, raising=False)
     with pytest.raises(LogError) as error:
         write_stage(record, tmp_path, "s")
-    assert calls == 1000
+    assert [p.name for p in opened] == ["s.mcap"]
     assert str(error.value).startswith(f"writing the bag {tmp_path / 's'} failed: ")
     assert "No space left on device" in str(error.value)
     assert list(tmp_path.iterdir()) == []
@@ -405,10 +420,10 @@ def test_failure_mid_write_leaves_no_bag_and_no_staging(
 def test_interrupt_mid_write_leaves_no_bag_and_is_not_swallowed(
     record: StageRecord, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    def interrupted(self: Writer, *args: Any) -> None:
-        raise KeyboardInterrupt
+    def interrupted(path: Path, mode: str) -> _FailingFile:
+        return _FailingFile(path, mode, KeyboardInterrupt())
 
-    monkeypatch.setattr(Writer, "write", interrupted)
+    monkeypatch.setattr(mcap_file, "open", interrupted, raising=False)
     with pytest.raises(KeyboardInterrupt):
         write_stage(record, tmp_path, "s")
     assert list(tmp_path.iterdir()) == []

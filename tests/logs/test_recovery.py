@@ -20,7 +20,7 @@ from fcctl.logs import read_stage, write_stage
 from fcctl.logs.recovery import partial_logs, recover_bag
 from tests.logs.conftest import random_record
 
-#: Big enough for several 1 MiB chunks (the rosbags MCAP writer's chunk size).
+#: Big enough for several chunks of 1 MiB uncompressed (the writer's chunk size).
 N_CONTROLLER, N_PLANT = 1500, 15000
 
 
@@ -108,10 +108,20 @@ def test_the_recovered_bag_has_the_topics_and_qos_of_the_writer(
     assert total == recovered.count
 
 
-@pytest.mark.parametrize("size", [None, 0, 8, 4096, 2**20 - 1])
+def _first_chunk_end(bag: Path) -> int:
+    """The byte just after the first chunk record, from mcap's reading of the summary."""
+    with open(bag / "4.3.mcap", "rb") as stream:
+        first = make_reader(stream).get_summary().chunk_indexes[0]  # type: ignore[union-attr]
+    return first.chunk_start_offset + first.chunk_length
+
+
+@pytest.mark.parametrize("size", [None, 0, 8, 4096, "first chunk - 1"])
 def test_a_writer_killed_before_its_first_whole_chunk_leaves_nothing_to_recover(
-    whole: Path, tmp_path: Path, size: int | None
+    whole: Path, tmp_path: Path, size: int | str | None
 ) -> None:
+    if size == "first chunk - 1":
+        size = _first_chunk_end(whole) - 1
+    assert not isinstance(size, str)
     _killed_writer(whole, tmp_path, size)
     (partial,) = partial_logs(tmp_path)
     recovered = recover_bag(partial, tmp_path, "4.3.killed", stage="4.3", message="m")

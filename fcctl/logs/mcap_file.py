@@ -1,0 +1,496 @@
+"""The MCAP file of a stage bag, written and read in bulk with numpy (https://mcap.dev/spec).
+
+fcctl's messages come encoded in bulk (`fcctl.logs.cdr`), a topic's messages back to back in
+one buffer. Handing them to an MCAP writer one by one costs more than encoding them (rosbags'
+`Writer`: 0.19 s for the 43 202 messages of a 12 s stage; the `mcap` package's `Writer` with
+zstd: 0.18 s), so `write_mcap` builds the file itself: each channel's Message records (31 bytes
+of header before the payload) as one array of rows, merged into global log-time order, cut
+into chunks of about `CHUNK_SIZE` uncompressed bytes, each chunk compressed with zstd.
+
+The layout is the one rosbags' MCAP writer gives a rosbag2 bag (profile ``ros2``, ``cdr``
+channels, ``ros2msg`` schemas, schema ids in the order of first use, channel ids 1 … n in topic
+order, the Schema and Channel records at the start of the first chunk so that a file cut
+short still says what its chunks hold, one ``rosbag2`` Metadata record), plus what the spec
+offers for checking it: CRCs of every chunk's records, of the data section and of the
+summary. After each chunk come its Message Index records (one per channel); the summary holds
+the Schemas, Channels, Chunk Indexes, the Metadata Index and the Statistics, and the Summary
+Offsets point at each group.
+
+`read_mcap` is the reverse for the files it can take that way: the summary's chunk indexes,
+each chunk decompressed once, the message indexes to find each channel's records, the
+payloads joined per channel. A file of another shape (no summary, no message indexes, a
+channel out of time order, another compression) gives None, for the caller's general reader;
+a file of this shape that is damaged (cut short, a CRC or an index that does not match) gives
+a `LogError` that names it.
+"""
+
+from __future__ import annotations
+
+import struct
+import sys
+import zlib
+from collections.abc import Collection, Mapping, Sequence
+from dataclasses import dataclass
+from itertools import pairwise
+from pathlib import Path
+
+import numpy as np
+
+from fcctl.logs.errors import LogError
+
+if sys.version_info >= (3, 14):
+    from compression import zstd
+else:  # the standard library's zstd, backported (rosbags reads zstd chunks through it too)
+    from backports import zstd
+
+MAGIC = b"\x89MCAP0\r\n"
+
+# Record opcodes of the spec.
+HEADER, FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX, CHUNK_INDEX = range(1, 9)
+STATISTICS, METADATA, METADATA_INDEX, SUMMARY_OFFSET, DATA_END = 0x0B, 0x0C, 0x0D, 0x0E, 0x0F
+
+#: A chunk is closed after the record that takes it beyond this many uncompressed bytes
+#: (rosbags' MCAP writer does the same; `fcctl.logs.recovery` reads whole chunks back).
+CHUNK_SIZE = 2**20
+
+#: zstd level of the chunks: level 1 compresses a stage's chunks to within 0.1 % of the
+#: default level 3 in half the time.
+ZSTD_LEVEL = 1
+
+#: Opcode, record length, channel id, sequence, log time, publish time: a Message record's
+#: bytes before its payload.
+_MESSAGE_HEADER = np.dtype(
+    [
+        ("opcode", "u1"),
+        ("length", "<u8"),
+        ("channel", "<u2"),
+        ("sequence", "<u4"),
+        ("log_time", "<u8"),
+        ("publish_time", "<u8"),
+    ]
+)
+_HEADER_SIZE = _MESSAGE_HEADER.itemsize  # 31
+_FOOTER_SIZE = 1 + 8 + 8 + 8 + 4  # opcode, length, summary start, summary offset start, crc
+_DATA_END_SIZE = 1 + 8 + 4
+_NONE = 2**63 - 1  # rosbags' "no message yet" start time
+
+
+@dataclass(frozen=True)
+class ChannelData:
+    """One channel's messages, in log-time order.
+
+    Attributes:
+        topic: topic name.
+        schema_name: message type, e.g. ``geometry_msgs/msg/PoseStamped``.
+        schema_data: the ros2msg definition of the type.
+        metadata: the channel's metadata (``offered_qos_profiles``).
+        stamps_ns: (n,) int64 log times [ns], also the publish times.
+        data: the n payloads back to back.
+        offsets: (n + 1,) int64; payload i is ``data[offsets[i]:offsets[i + 1]]``.
+    """
+
+    topic: str
+    schema_name: str
+    schema_data: bytes
+    metadata: Mapping[str, str]
+    stamps_ns: np.ndarray
+    data: bytes
+    offsets: np.ndarray
+
+
+def _u32(value: int) -> bytes:
+    return struct.pack("<I", value)
+
+
+def _string(text: str | bytes) -> bytes:
+    raw = text.encode() if isinstance(text, str) else text
+    return _u32(len(raw)) + raw
+
+
+def _map(items: Mapping[str, str]) -> bytes:
+    body = b"".join(_string(k) + _string(v) for k, v in items.items())
+    return _u32(len(body)) + body
+
+
+def _record(opcode: int, body: bytes) -> bytes:
+    return struct.pack("<BQ", opcode, len(body)) + body
+
+
+def _message_records(channel_id: int, channel: ChannelData) -> tuple[bytes, np.ndarray]:
+    """The channel's Message records back to back and their (n + 1,) start offsets."""
+    n = len(channel.stamps_ns)
+    sizes = np.diff(channel.offsets)
+    header = np.empty(n, dtype=_MESSAGE_HEADER)
+    header["opcode"] = MESSAGE
+    header["length"] = _HEADER_SIZE - 9 + sizes
+    header["channel"] = channel_id
+    header["sequence"] = 0
+    header["log_time"] = channel.stamps_ns
+    header["publish_time"] = channel.stamps_ns
+    starts = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(sizes + _HEADER_SIZE, out=starts[1:])
+    if n and np.all(sizes == sizes[0]):  # rows of one size: one array
+        rows = np.empty((n, _HEADER_SIZE + int(sizes[0])), dtype=np.uint8)
+        rows[:, :_HEADER_SIZE] = header.view(np.uint8).reshape(n, _HEADER_SIZE)
+        rows[:, _HEADER_SIZE:] = np.frombuffer(channel.data, np.uint8).reshape(n, -1)
+        return rows.tobytes(), starts
+    heads = header.tobytes()
+    data = memoryview(channel.data)
+    bounds = channel.offsets.tolist()
+    parts = []
+    for i in range(n):
+        parts.append(heads[i * _HEADER_SIZE : (i + 1) * _HEADER_SIZE])
+        parts.append(data[bounds[i] : bounds[i + 1]])
+    return b"".join(parts), starts
+
+
+def write_mcap(
+    path: Path,
+    channels: Sequence[ChannelData],
+    metadata: Sequence[tuple[str, Mapping[str, str]]],
+    library: str,
+) -> None:
+    """Write the MCAP file `path` (which must not exist) with these channels, in this order,
+    and Metadata records; messages in global log-time order, equal times in channel order.
+
+    Raises:
+        OSError: the file exists or cannot be written.
+    """
+    schema_ids: dict[str, int] = {}
+    schemas, channel_records = [], []
+    for channel_id, channel in enumerate(channels, start=1):
+        if channel.schema_name not in schema_ids:
+            schema_ids[channel.schema_name] = len(schema_ids) + 1
+            schemas.append(
+                _record(
+                    SCHEMA,
+                    struct.pack("<H", schema_ids[channel.schema_name])
+                    + _string(channel.schema_name)
+                    + _string("ros2msg")
+                    + _string(channel.schema_data),
+                )
+            )
+        channel_records.append(
+            _record(
+                CHANNEL,
+                struct.pack("<HH", channel_id, schema_ids[channel.schema_name])
+                + _string(channel.topic)
+                + _string("cdr")
+                + _map(channel.metadata),
+            )
+        )
+    prefix = b"".join(schemas) + b"".join(channel_records)  # at the start of the first chunk
+
+    # Every channel's records in one buffer; then the global order, as positions in it.
+    built = [_message_records(i, c) for i, c in enumerate(channels, start=1)]
+    buffer = memoryview(b"".join(records for records, _ in built))
+    bases = np.cumsum([0] + [int(starts[-1]) for _, starts in built])
+    starts = np.concatenate([s[:-1] + b for (_, s), b in zip(built, bases, strict=False)])
+    ends = np.concatenate([s[1:] + b for (_, s), b in zip(built, bases, strict=False)])
+    stamps = np.concatenate([c.stamps_ns for c in channels]).astype(np.int64)
+    ids = np.concatenate(
+        [np.full(len(c.stamps_ns), i, dtype=np.uint16) for i, c in enumerate(channels, 1)]
+    )
+    order = np.argsort(stamps, kind="stable")  # sorted runs: equal stamps keep channel order
+    starts, ends, stamps, ids = starts[order], ends[order], stamps[order], ids[order]
+    sizes = ends - starts
+    total = np.cumsum(sizes)
+
+    out = [MAGIC, _record(HEADER, _string("ros2") + _string(library))]
+    position = len(out[0]) + len(out[1])
+    chunk_indexes = []
+    first, n = 0, len(order)
+    while first < n or not chunk_indexes:
+        lead = prefix if not chunk_indexes else b""
+        base = (int(total[first - 1]) if first else 0) - len(lead)
+        # The chunk ends with the record that takes it beyond CHUNK_SIZE.
+        last = min(n, int(np.searchsorted(total, base + CHUNK_SIZE, side="right")) + 1)
+        spans = zip(starts[first:last].tolist(), ends[first:last].tolist(), strict=True)
+        raw = b"".join([lead, *(buffer[s:e] for s, e in spans)])
+        chunk_stamps, chunk_ids = stamps[first:last], ids[first:last]
+        where = len(lead) + np.concatenate([[0], np.cumsum(sizes[first:last])[:-1]])
+        begin, end = (int(chunk_stamps[0]), int(chunk_stamps[-1])) if last > first else (0, 0)
+        compressed = zstd.compress(raw, level=ZSTD_LEVEL)
+        chunk = _record(
+            CHUNK,
+            struct.pack("<QQQI", begin, end, len(raw), zlib.crc32(raw))
+            + _string("zstd")
+            + struct.pack("<Q", len(compressed))
+            + compressed,
+        )
+        indexes, index_offsets = [], []
+        index_position = position + len(chunk)
+        for channel_id in np.unique(chunk_ids).tolist():
+            mine = chunk_ids == channel_id
+            pairs = np.empty((int(mine.sum()), 2), dtype="<u8")
+            pairs[:, 0], pairs[:, 1] = chunk_stamps[mine], where[mine]
+            entries = pairs.tobytes()
+            index = _record(MESSAGE_INDEX, struct.pack("<HI", channel_id, len(entries)) + entries)
+            index_offsets.append(struct.pack("<HQ", channel_id, index_position))
+            index_position += len(index)
+            indexes.append(index)
+        index_length = index_position - position - len(chunk)
+        offsets = b"".join(index_offsets)
+        chunk_indexes.append(
+            _record(
+                CHUNK_INDEX,
+                struct.pack("<QQQQ", begin, end, position, len(chunk))
+                + _u32(len(offsets))
+                + offsets
+                + struct.pack("<Q", index_length)
+                + _string("zstd")
+                + struct.pack("<QQ", len(compressed), len(raw)),
+            )
+        )
+        out += [chunk, *indexes]
+        position = index_position
+        first = last
+
+    metadata_indexes = []
+    for name, items in metadata:
+        record = _record(METADATA, _string(name) + _map(items))
+        metadata_indexes.append(
+            _record(METADATA_INDEX, struct.pack("<QQ", position, len(record)) + _string(name))
+        )
+        out.append(record)
+        position += len(record)
+    data_crc = 0
+    for part in out:
+        data_crc = zlib.crc32(part, data_crc)
+    out.append(_record(DATA_END, _u32(data_crc)))
+    position += _DATA_END_SIZE
+
+    counts = np.bincount(ids, minlength=len(channels) + 1)[1:].tolist()
+    per_channel = b"".join(struct.pack("<HQ", i, c) for i, c in enumerate(counts, start=1))
+    statistics = _record(
+        STATISTICS,
+        struct.pack(
+            "<QHIIII",
+            n,
+            len(schemas),
+            len(channels),
+            0,
+            len(metadata),
+            len(chunk_indexes),
+        )
+        + struct.pack("<QQ", int(stamps[0]) if n else _NONE, int(stamps[-1]) if n else 0)
+        + _u32(len(per_channel))
+        + per_channel,
+    )
+    groups = [
+        (SCHEMA, schemas),
+        (CHANNEL, channel_records),
+        (CHUNK_INDEX, chunk_indexes),
+        (METADATA_INDEX, metadata_indexes),
+        (STATISTICS, [statistics]),
+    ]
+    summary_start = position
+    summary, summary_offsets = [], []
+    for opcode, records in groups:
+        group = b"".join(records)
+        if group:
+            summary_offsets.append(
+                _record(SUMMARY_OFFSET, struct.pack("<BQQ", opcode, position, len(group)))
+            )
+            summary.append(group)
+            position += len(group)
+    summary_offset_start = position
+    summary_bytes = b"".join(summary) + b"".join(summary_offsets)
+    footer = struct.pack("<BQQQ", FOOTER, 20, summary_start, summary_offset_start)
+    summary_crc = zlib.crc32(footer, zlib.crc32(summary_bytes))
+    out += [summary_bytes, footer, _u32(summary_crc), MAGIC]
+    with open(path, "xb") as stream:
+        stream.writelines(out)
+
+
+@dataclass(frozen=True)
+class ChannelMessages:
+    """What `read_mcap` gives for one topic: the payloads in log-time order.
+
+    Attributes:
+        msgtype: the schema name of the channel.
+        stamps_ns: (n,) int64 log times [ns].
+        data: the payloads back to back.
+        offsets: (n + 1,) int64; payload i is ``data[offsets[i]:offsets[i + 1]]``.
+    """
+
+    msgtype: str
+    stamps_ns: np.ndarray
+    data: bytes
+    offsets: np.ndarray
+
+    def messages(self) -> list[bytes]:
+        """Every payload on its own."""
+        bounds = self.offsets.tolist()
+        return [self.data[a:b] for a, b in pairwise(bounds)]
+
+
+class _Shape(Exception):
+    """The file is not of the shape `read_mcap` takes (not an error of the file)."""
+
+
+class _Damage(Exception):
+    """The file is of that shape but damaged: the message says where."""
+
+
+def read_mcap(path: Path, topics: Collection[str]) -> dict[str, ChannelMessages] | None:
+    """The messages of those `topics` the file has, per topic, read in bulk; None when the
+    file is not of the shape this reader takes (see the module docstring).
+
+    Raises:
+        LogError: the file cannot be read, or is damaged (it names the file and what).
+    """
+    try:
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise LogError(f"cannot read the bag file {path}: {exc}") from exc
+    try:
+        return _read(data, set(topics))
+    except _Shape:
+        return None
+    except (_Damage, struct.error, zstd.ZstdError, ValueError) as exc:
+        raise LogError(f"cannot read the bag file {path}: a damaged MCAP file: {exc}") from exc
+
+
+def _read(data: bytes, topics: set[str]) -> dict[str, ChannelMessages]:
+    if data[: len(MAGIC)] != MAGIC:
+        raise _Damage("it does not begin with the MCAP magic")
+    if len(data) < 2 * len(MAGIC) + _FOOTER_SIZE or data[-len(MAGIC) :] != MAGIC:
+        raise _Damage(f"no footer and closing magic in its {len(data)} bytes: cut short?")
+    footer_at = len(data) - len(MAGIC) - _FOOTER_SIZE
+    opcode, length, summary_start, offsets_start, summary_crc = struct.unpack_from(
+        "<BQQQI", data, footer_at
+    )
+    if opcode != FOOTER or length != 20:
+        raise _Damage("no footer record before the closing magic")
+    if not summary_start:
+        raise _Shape
+    summary_end = offsets_start or footer_at
+    if not len(MAGIC) < summary_start <= summary_end <= footer_at:
+        raise _Damage("summary offsets beyond the file")
+    if summary_crc and zlib.crc32(data[summary_start : footer_at + 1 + 8 + 16]) != summary_crc:
+        raise _Damage("summary CRC mismatch")
+    data_end = summary_start - _DATA_END_SIZE
+    if data_end > 0 and data[data_end] == DATA_END:
+        (data_crc,) = struct.unpack_from("<I", data, data_end + 9)
+        if data_crc and zlib.crc32(memoryview(data)[:data_end]) != data_crc:
+            raise _Damage("data section CRC mismatch")
+
+    schemas: dict[int, str] = {}
+    channels: dict[int, tuple[str, int, str]] = {}
+    chunk_indexes: list[tuple[int, dict[int, int], str, int]] = []
+    counts: dict[int, int] | None = None
+    at = summary_start
+    while at < summary_end:
+        opcode, length = struct.unpack_from("<BQ", data, at)
+        body = memoryview(data)[at + 9 : at + 9 + length]
+        if len(body) != length:
+            raise _Damage(f"summary record at byte {at} runs past the summary")
+        at += 9 + length
+        if opcode == SCHEMA:
+            (schema_id,) = struct.unpack_from("<H", body)
+            schemas[schema_id] = _read_string(body, 2)[0]
+        elif opcode == CHANNEL:
+            channel_id, schema_id = struct.unpack_from("<HH", body)
+            topic, rest = _read_string(body, 4)
+            encoding, _ = _read_string(body, rest)
+            channels[channel_id] = (topic, schema_id, encoding)
+        elif opcode == CHUNK_INDEX:
+            chunk_start, chunk_length, map_length = struct.unpack_from("<16xQQI", body)
+            entries = body[36 : 36 + map_length]
+            index = dict(struct.iter_unpack("<HQ", entries))
+            compression, _ = _read_string(body, 36 + map_length + 8)
+            chunk_indexes.append((chunk_start, index, compression, chunk_length))
+        elif opcode == STATISTICS:
+            (map_length,) = struct.unpack_from("<I", body, 42)
+            counts = dict(struct.iter_unpack("<HQ", body[46 : 46 + map_length]))
+    if not chunk_indexes or counts is None:
+        raise _Shape
+    wanted = {i: c for i, c in channels.items() if c[0] in topics}
+    if any(encoding != "cdr" for _, _, encoding in wanted.values()):
+        raise _Shape
+
+    parts: dict[int, list[memoryview]] = {i: [] for i in wanted}
+    stamps: dict[int, list[np.ndarray]] = {i: [] for i in wanted}
+    for chunk_start, index, compression, chunk_length in sorted(chunk_indexes):
+        present = [i for i in wanted if i in index]
+        if not present:
+            continue
+        if compression not in ("", "zstd"):
+            raise _Shape
+        raw = _chunk(data, chunk_start, chunk_length, compression)
+        for channel_id in present:
+            found = _indexed(data, raw, index[channel_id], channel_id)
+            stamps[channel_id].append(found[0])
+            parts[channel_id] += found[1]
+    result = {}
+    for channel_id, (topic, schema_id, _) in wanted.items():
+        times = np.concatenate(stamps[channel_id]) if stamps[channel_id] else np.zeros(0, int)
+        if len(times) != counts.get(channel_id, 0):
+            raise _Damage(
+                f"{topic}: {len(times)} messages indexed, the statistics say "
+                f"{counts.get(channel_id, 0)}"
+            )
+        if np.any(np.diff(times) < 0):
+            raise _Shape  # rosbags' reader sorts such a channel by time; leave it to that
+        offsets = np.zeros(len(times) + 1, dtype=np.int64)
+        np.cumsum([len(p) for p in parts[channel_id]], out=offsets[1:])
+        result[topic] = ChannelMessages(
+            schemas.get(schema_id, ""), times, b"".join(parts[channel_id]), offsets
+        )
+    return result
+
+
+def _read_string(body: memoryview, at: int) -> tuple[str, int]:
+    (length,) = struct.unpack_from("<I", body, at)
+    end = at + 4 + length
+    if end > len(body):
+        raise _Damage("a string runs past its record")
+    return bytes(body[at + 4 : end]).decode(), end
+
+
+def _chunk(data: bytes, start: int, length: int, compression: str) -> bytes:
+    """The uncompressed records of the chunk at `start`, checked against its CRC."""
+    opcode, size = struct.unpack_from("<BQ", data, start)
+    if opcode != CHUNK or 9 + size != length or start + length > len(data):
+        raise _Damage(f"no chunk of {length} bytes at byte {start}")
+    _, _, raw_size, crc = struct.unpack_from("<QQQI", data, start + 9)
+    name_length = struct.unpack_from("<I", data, start + 37)[0]
+    at = start + 41 + name_length
+    (records_size,) = struct.unpack_from("<Q", data, at)
+    records = memoryview(data)[at + 8 : at + 8 + records_size]
+    if at + 8 + records_size > start + length:
+        raise _Damage(f"the chunk at byte {start} runs past its record")
+    raw = zstd.decompress(records) if compression == "zstd" else bytes(records)
+    if len(raw) != raw_size:
+        raise _Damage(f"the chunk at byte {start} holds {len(raw)} bytes, not {raw_size}")
+    if crc and zlib.crc32(raw) != crc:
+        raise _Damage(f"CRC mismatch of the chunk at byte {start}")
+    return raw
+
+
+def _indexed(
+    data: bytes, raw: bytes, index_at: int, channel_id: int
+) -> tuple[np.ndarray, list[memoryview]]:
+    """Log times and payloads of one channel's messages in a chunk, from its message index,
+    each record checked to be a Message of that channel within the chunk."""
+    opcode, _, indexed, entries = struct.unpack_from("<BQHI", data, index_at)
+    if opcode != MESSAGE_INDEX or indexed != channel_id:
+        raise _Damage(f"no message index of channel {channel_id} at byte {index_at}")
+    pairs = np.frombuffer(data, dtype="<u8", count=entries // 16 * 2, offset=index_at + 15)
+    where = pairs[1::2].astype(np.int64)
+    where.sort()  # file order
+    chunk = np.frombuffer(raw, dtype=np.uint8)
+    if len(where) and (where[0] < 0 or where[-1] + _HEADER_SIZE > len(raw)):
+        raise _Damage(f"a message index of channel {channel_id} points outside its chunk")
+    heads = chunk[where[:, None] + np.arange(_HEADER_SIZE)].copy().view(_MESSAGE_HEADER)[:, 0]
+    ends = where + 9 + heads["length"].astype(np.int64)
+    if np.any(heads["opcode"] != MESSAGE) or np.any(heads["channel"] != channel_id):
+        raise _Damage(f"a message index of channel {channel_id} points at another record")
+    if np.any(heads["length"] < _HEADER_SIZE - 9) or (len(ends) and ends.max() > len(raw)):
+        raise _Damage(f"a message of channel {channel_id} runs past its chunk")
+    view = memoryview(raw)
+    payloads = [
+        view[a:b] for a, b in zip((where + _HEADER_SIZE).tolist(), ends.tolist(), strict=True)
+    ]
+    return heads["log_time"].astype(np.int64), payloads
