@@ -1,15 +1,19 @@
-"""Benchmark of the stage log writer and reader against the naive rosbags paths, same data.
+"""Benchmark of the stage log writer and reader against the naive rosbags paths, on a real stage.
 
-Record the size of a 12 s run: n_c = 1200 controller cycles at 10 ms, n_p = 12000 plant steps
-at 1 ms, 6 joints: 5 controller-rate topics × 1200 + 3 plant-rate topics × 12000, and the 3D
-scene of the shipped point-surface config (`fcctl.experiment.scene`): /tf at 100 Hz (1200),
-/tf_static and /robot_description once: 43 202 messages. Prints the median of 5 runs (after
-one untimed warm-up) of `write_stage` with the scene (computing it included) and of the naive
-path (rosbags message objects, `typestore.serialize_cdr` per message, `writer.write`), their
-ratio, what computing the scene takes and `write_stage` without it (the signal topics alone),
-how much of `write_stage` is the rosbags Writer itself; then the same for reading:
-`read_stage` (bulk decoding) against deserializing every message with rosbags, and how much of
-`read_stage` is rosbags' Reader handing out the raw messages.
+Simulates stage 4.4 of the shipped point-surface experiment once (12 s: 1200 controller cycles,
+12 000 plant steps, 6 joints; 5 controller-rate topics × 1200 + 3 plant-rate topics × 12 000,
+/tf at 100 Hz, /tf_static and /robot_description once: 43 202 messages), then prints the median
+of 5 runs (after one untimed warm-up), in this process:
+
+- writing: `write_stage` with the scene, computed from the record as `fcctl simulate` does,
+  against the naive path (rosbags message objects, `typestore.serialize_cdr` and rosbags'
+  `Writer.write` per message, uncompressed chunks), and their ratio; where `write_stage`'s time
+  goes (the scene, encoding, the container) and what the `mcap` package's own `Writer` with
+  zstd takes for the same pre-encoded messages;
+- size: the stage's MCAP file against the naive path's (uncompressed chunks);
+- reading: `read_stage` (bulk MCAP reading, bulk decoding) against deserializing every message
+  with rosbags' AnyReader, their ratio, and `read_stage`'s rosbags fallback (rosbags' Reader
+  handing out the raw messages, then the same bulk decoding).
 
 Run: ``python benchmarks/bench_logs.py``.
 """
@@ -22,49 +26,25 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+from unittest import mock
 
 import numpy as np
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
 from rosbags.highlevel import AnyReader
 from rosbags.interfaces import Nodetype
-from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.rosbag2 import StoragePlugin, Writer
 
 from fcctl.config import load_experiment
+from fcctl.experiment.runner import run_stage
 from fcctl.experiment.scene import stage_scene
 from fcctl.logs import CONTROLLER_STATE, TOPICS, read_stage, typestore, write_stage
+from fcctl.logs import reader as reader_module
 from fcctl.logs.scene import Scene
-from fcctl.logs.writer import _encode, _encode_scene, _write_bag
-from fcctl.signals import SIGNALS, StageRecord
+from fcctl.logs.writer import _encode, _encode_scene, custom_data, definition, write_bag
+from fcctl.signals import CONTROLLER, PLANT, SIGNALS, TIME, StageRecord
 
 REPEATS = 5
-N_CONTROLLER, N_PLANT = 1200, 12000
-JOINTS = tuple(f"a{i}" for i in range(1, 7))  # the shipped URDF's, for the scene's kinematics
-
-
-def make_record(seed: int = 0) -> StageRecord:
-    """Random but valid record of a 12 s stage (unit quaternions, increasing times)."""
-    rng = np.random.default_rng(seed)
-    record = StageRecord.allocate("4.4", JOINTS, N_CONTROLLER, N_PLANT)
-    record.controller_time[:] = np.arange(N_CONTROLLER) * 0.010
-    record.plant_time[:] = np.arange(N_PLANT) * 0.001
-
-    def poses(*shape: int) -> np.ndarray:
-        pose = rng.normal(size=(*shape, 7))
-        pose[..., 3:] /= np.linalg.norm(pose[..., 3:], axis=-1, keepdims=True)
-        return pose
-
-    for name in ("reference_pose", "desired_pose", "actual_pose", "measured_deflection"):
-        getattr(record, name)[:] = poses(N_CONTROLLER)
-    record.tcp_pose[:] = poses(N_PLANT)
-    record.deflection[:] = rng.normal(scale=1e-3, size=(N_PLANT, 6))
-    for name in ("measured_wrench_tcp", "desired_wrench_tcp", "phi0", "measured_rotation_tcp"):
-        getattr(record, name)[:] = rng.normal(size=getattr(record, name).shape)
-    for name in ("contact_wrench_tcp", "joint_position", "joint_velocity", "joint_effort"):
-        getattr(record, name)[:] = rng.normal(size=getattr(record, name).shape)
-    record.saturated[:] = rng.random((N_CONTROLLER, 6)) < 0.1
-    record.phase[:] = rng.integers(0, 3, N_CONTROLLER)
-    record.contact_detected[:] = rng.random(N_CONTROLLER) < 0.5
-    record.delta[:] = rng.random(N_CONTROLLER)
-    return record
 
 
 def write_naive(record: StageRecord, scene: Scene, bag: Path) -> None:
@@ -198,10 +178,32 @@ def read_naive(bag: Path) -> int:
     return count
 
 
-def read_raw(bag: Path) -> int:
-    """Only the raw messages, as rosbags' Reader hands them out (read_stage's floor)."""
-    with Reader(bag) as reader:
-        return sum(1 for _ in reader.messages())
+def read_fallback(bag: Path) -> StageRecord:
+    """`read_stage` through its general path: rosbags' Reader instead of the bulk MCAP read."""
+    with mock.patch.object(reader_module, "read_mcap", return_value=None):
+        return read_stage(bag)
+
+
+def write_mcap_package(encoded: list[Any], path: Path) -> None:
+    """The pre-encoded messages through the `mcap` package's Writer (zstd chunks), one
+    `add_message` per message in global time order: the library writer considered first."""
+    stamps = np.concatenate([e.stamps_ns for e in encoded])
+    topic = np.concatenate([np.full(len(e.stamps_ns), i) for i, e in enumerate(encoded)])
+    index = np.concatenate([np.arange(len(e.stamps_ns)) for e in encoded])
+    order = np.argsort(stamps, kind="stable")
+    with path.open("wb") as stream:
+        writer = McapWriter(stream, compression=CompressionType.ZSTD)
+        writer.start("ros2", "mcap")
+        channels = []
+        for e in encoded:
+            msgdef = definition(e.msgtype)[0].encode()
+            schema = writer.register_schema(e.msgtype, "ros2msg", msgdef)
+            channels.append(writer.register_channel(e.name, "cdr", schema))
+        for t, i, stamp in zip(
+            topic[order].tolist(), index[order].tolist(), stamps[order].tolist(), strict=True
+        ):
+            writer.add_message(channels[t], stamp, encoded[t].messages.message(i), stamp)
+        writer.finish()
 
 
 def median_seconds(action: Callable[[Path], object], root: Path, *, fresh: bool = True) -> float:
@@ -221,51 +223,61 @@ def median_seconds(action: Callable[[Path], object], root: Path, *, fresh: bool 
 
 
 def main() -> None:
-    record = make_record()
-    config = load_experiment(None).config
+    loaded = load_experiment(None, ["controller.stage=4.4"])  # the shipped point-surface
+    config = loaded.config
+    record = run_stage(config).record
     scene = stage_scene(config, record)
-    messages = 5 * N_CONTROLLER + 3 * N_PLANT + len(scene.times) + 2
-    typestore()  # created once per process; not part of either timing
+    messages = sum(len(getattr(record, TIME[r])) * n for r, n in ((CONTROLLER, 5), (PLANT, 3)))
+    messages += len(scene.times) + 2
+    store = typestore()  # created once per process; not part of any timing
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        (root / "fast").mkdir()
-        (root / "naive").mkdir()
-        (root / "writer").mkdir()
-        (root / "signals").mkdir()
+        for name in ("fast", "naive", "signals", "container", "mcap"):
+            (root / name).mkdir()
         fast = median_seconds(
             lambda d: write_stage(record, d, "stage", scene=stage_scene(config, record)),
             root / "fast",
         )
-        signals = median_seconds(lambda d: write_stage(record, d, "stage"), root / "signals")
-        scene_only = median_seconds(lambda _: stage_scene(config, record), root, fresh=False)
         naive = median_seconds(lambda d: write_naive(record, scene, d / "stage"), root / "naive")
-        # Where write_stage's time goes: the same, minus checking and encoding.
-        encoded = _encode(record, 1, typestore())
-        encoded += _encode_scene(scene, encoded, typestore())
-        writer = median_seconds(lambda d: _write_bag(d / "stage", encoded, {}), root / "writer")
+        scene_only = median_seconds(lambda _: stage_scene(config, record), root, fresh=False)
+
+        def encode() -> list[Any]:
+            encoded = _encode(record, 1, store)
+            return encoded + _encode_scene(scene, encoded, store)
+
+        encoding = median_seconds(lambda _: encode(), root, fresh=False)
+        encoded = encode()
+        custom = custom_data(record.stage, record.status, record.message, 1, record.joint_names)
+        container = median_seconds(
+            lambda d: write_bag(d / "stage", encoded, custom), root / "container"
+        )
+        package = median_seconds(
+            lambda d: write_mcap_package(encoded, d / "stage.mcap"), root / "mcap"
+        )
         bag = root / "fast" / "run0" / "stage"
+        size = (bag / "stage.mcap").stat().st_size
+        naive_size = (root / "naive" / "run0" / "stage" / "stage.mcap").stat().st_size
         read = median_seconds(lambda _: read_stage(bag), bag, fresh=False)
         naive_read = median_seconds(lambda _: read_naive(bag), bag, fresh=False)
-        raw = median_seconds(lambda _: read_raw(bag), bag, fresh=False)
-    print(f"messages per stage: {messages}")
-    print(f"write_stage: median {fast:.4f} s of {REPEATS}, {messages / fast:,.0f} messages/s")
-    print(f"naive path:  median {naive:.4f} s of {REPEATS}, {messages / naive:,.0f} messages/s")
+        fallback = median_seconds(lambda _: read_fallback(bag), bag, fresh=False)
+    mib = 2**20
+    print(f"stage 4.4 of {loaded.source}: {messages} messages, {REPEATS} runs, medians")
+    print(f"write_stage:  {fast:.4f} s ({messages / fast:,.0f} messages/s), scene included")
+    print(f"naive write:  {naive:.4f} s ({messages / naive:,.0f} messages/s)")
     print(f"ratio naive / write_stage: {naive / fast:.1f}")
     print(
-        f"of write_stage: computing the scene {scene_only:.4f} s; without the scene "
-        f"(the signal topics alone, {messages - len(scene.times) - 2} messages) {signals:.4f} s"
+        f"of write_stage: the scene {scene_only:.4f} s, encoding {encoding:.4f} s, "
+        f"the MCAP file and metadata.yaml {container:.4f} s"
     )
+    print(f"the mcap package's Writer (zstd), pre-encoded messages: {package:.4f} s")
     print(
-        f"of write_stage: writing the pre-encoded messages through rosbags' Writer "
-        f"{writer:.4f} s ({messages / writer:,.0f} messages/s)"
+        f"size: {size / mib:.2f} MiB ({size} bytes); naive (uncompressed chunks) "
+        f"{naive_size / mib:.2f} MiB; ratio {naive_size / size:.2f}"
     )
-    print(f"read_stage:  median {read:.4f} s of {REPEATS}, {messages / read:,.0f} messages/s")
-    print(
-        f"naive read:  median {naive_read:.4f} s of {REPEATS}, "
-        f"{messages / naive_read:,.0f} messages/s (rosbags deserialize per message)"
-    )
+    print(f"read_stage:   {read:.4f} s ({messages / read:,.0f} messages/s)")
+    print(f"naive read:   {naive_read:.4f} s (rosbags AnyReader, deserialize per message)")
     print(f"ratio naive read / read_stage: {naive_read / read:.1f}")
-    print(f"of read_stage: rosbags' Reader handing out the raw messages {raw:.4f} s")
+    print(f"read_stage through rosbags' Reader (its fallback path): {fallback:.4f} s")
 
 
 if __name__ == "__main__":

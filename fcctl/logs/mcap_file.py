@@ -35,6 +35,7 @@ from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
 from fcctl.logs.errors import LogError
 
@@ -137,7 +138,7 @@ def _message_records(channel_id: int, channel: ChannelData) -> tuple[bytes, np.n
     heads = header.tobytes()
     data = memoryview(channel.data)
     bounds = channel.offsets.tolist()
-    parts = []
+    parts: list[bytes | memoryview] = []
     for i in range(n):
         parts.append(heads[i * _HEADER_SIZE : (i + 1) * _HEADER_SIZE])
         parts.append(data[bounds[i] : bounds[i + 1]])
@@ -198,7 +199,7 @@ def write_mcap(
 
     out = [MAGIC, _record(HEADER, _string("ros2") + _string(library))]
     position = len(out[0]) + len(out[1])
-    chunk_indexes = []
+    chunk_indexes: list[bytes] = []
     first, n = 0, len(order)
     while first < n or not chunk_indexes:
         lead = prefix if not chunk_indexes else b""
@@ -371,10 +372,12 @@ def _read(data: bytes, topics: set[str]) -> dict[str, ChannelMessages]:
     if summary_crc and zlib.crc32(data[summary_start : footer_at + 1 + 8 + 16]) != summary_crc:
         raise _Damage("summary CRC mismatch")
     data_end = summary_start - _DATA_END_SIZE
+    checked = False  # the data section's CRC covers every chunk's compressed bytes
     if data_end > 0 and data[data_end] == DATA_END:
         (data_crc,) = struct.unpack_from("<I", data, data_end + 9)
         if data_crc and zlib.crc32(memoryview(data)[:data_end]) != data_crc:
             raise _Damage("data section CRC mismatch")
+        checked = data_crc != 0
 
     schemas: dict[int, str] = {}
     channels: dict[int, tuple[str, int, str]] = {}
@@ -412,17 +415,19 @@ def _read(data: bytes, topics: set[str]) -> dict[str, ChannelMessages]:
 
     parts: dict[int, list[memoryview]] = {i: [] for i in wanted}
     stamps: dict[int, list[np.ndarray]] = {i: [] for i in wanted}
+    sizes: dict[int, list[np.ndarray]] = {i: [] for i in wanted}
     for chunk_start, index, compression, chunk_length in sorted(chunk_indexes):
         present = [i for i in wanted if i in index]
         if not present:
             continue
         if compression not in ("", "zstd"):
             raise _Shape
-        raw = _chunk(data, chunk_start, chunk_length, compression)
+        raw = _chunk(data, chunk_start, chunk_length, compression, check_crc=not checked)
         for channel_id in present:
             found = _indexed(data, raw, index[channel_id], channel_id)
             stamps[channel_id].append(found[0])
             parts[channel_id] += found[1]
+            sizes[channel_id].append(found[2])
     result = {}
     for channel_id, (topic, schema_id, _) in wanted.items():
         times = np.concatenate(stamps[channel_id]) if stamps[channel_id] else np.zeros(0, int)
@@ -434,7 +439,8 @@ def _read(data: bytes, topics: set[str]) -> dict[str, ChannelMessages]:
         if np.any(np.diff(times) < 0):
             raise _Shape  # rosbags' reader sorts such a channel by time; leave it to that
         offsets = np.zeros(len(times) + 1, dtype=np.int64)
-        np.cumsum([len(p) for p in parts[channel_id]], out=offsets[1:])
+        if sizes[channel_id]:
+            np.cumsum(np.concatenate(sizes[channel_id]), out=offsets[1:])
         result[topic] = ChannelMessages(
             schemas.get(schema_id, ""), times, b"".join(parts[channel_id]), offsets
         )
@@ -449,8 +455,9 @@ def _read_string(body: memoryview, at: int) -> tuple[str, int]:
     return bytes(body[at + 4 : end]).decode(), end
 
 
-def _chunk(data: bytes, start: int, length: int, compression: str) -> bytes:
-    """The uncompressed records of the chunk at `start`, checked against its CRC."""
+def _chunk(data: bytes, start: int, length: int, compression: str, *, check_crc: bool) -> bytes:
+    """The uncompressed records of the chunk at `start`, checked against its CRC if it has one
+    and `check_crc`."""
     opcode, size = struct.unpack_from("<BQ", data, start)
     if opcode != CHUNK or 9 + size != length or start + length > len(data):
         raise _Damage(f"no chunk of {length} bytes at byte {start}")
@@ -464,16 +471,17 @@ def _chunk(data: bytes, start: int, length: int, compression: str) -> bytes:
     raw = zstd.decompress(records) if compression == "zstd" else bytes(records)
     if len(raw) != raw_size:
         raise _Damage(f"the chunk at byte {start} holds {len(raw)} bytes, not {raw_size}")
-    if crc and zlib.crc32(raw) != crc:
+    if check_crc and crc and zlib.crc32(raw) != crc:
         raise _Damage(f"CRC mismatch of the chunk at byte {start}")
     return raw
 
 
 def _indexed(
     data: bytes, raw: bytes, index_at: int, channel_id: int
-) -> tuple[np.ndarray, list[memoryview]]:
-    """Log times and payloads of one channel's messages in a chunk, from its message index,
-    each record checked to be a Message of that channel within the chunk."""
+) -> tuple[np.ndarray, list[memoryview], np.ndarray]:
+    """Log times, payloads (back to back, in one or more pieces) and payload sizes of one
+    channel's messages in a chunk, from its message index, each record checked to be a
+    Message of that channel within the chunk."""
     opcode, _, indexed, entries = struct.unpack_from("<BQHI", data, index_at)
     if opcode != MESSAGE_INDEX or indexed != channel_id:
         raise _Damage(f"no message index of channel {channel_id} at byte {index_at}")
@@ -489,8 +497,12 @@ def _indexed(
         raise _Damage(f"a message index of channel {channel_id} points at another record")
     if np.any(heads["length"] < _HEADER_SIZE - 9) or (len(ends) and ends.max() > len(raw)):
         raise _Damage(f"a message of channel {channel_id} runs past its chunk")
-    view = memoryview(raw)
-    payloads = [
-        view[a:b] for a, b in zip((where + _HEADER_SIZE).tolist(), ends.tolist(), strict=True)
-    ]
-    return heads["log_time"].astype(np.int64), payloads
+    sizes = ends - where - _HEADER_SIZE
+    if len(sizes) and np.all(sizes == sizes[0]):  # one size (fcctl's topics): rows of it
+        rows = sliding_window_view(chunk, int(sizes[0]))[where + _HEADER_SIZE]
+        payloads = [memoryview(rows.tobytes())]
+    else:
+        view = memoryview(raw)
+        starts = (where + _HEADER_SIZE).tolist()
+        payloads = [view[a:b] for a, b in zip(starts, ends.tolist(), strict=True)]
+    return heads["log_time"].astype(np.int64), payloads, sizes

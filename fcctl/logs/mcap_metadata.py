@@ -93,8 +93,12 @@ def bag_metadata(
         "compression_format": "",
         "compression_mode": "",
         "files": [
-            {"path": mcap_name, "starting_time": dict(start), "duration": dict(duration)}
-            | {"message_count": count}
+            {
+                "path": mcap_name,
+                "starting_time": dict(start),
+                "duration": dict(duration),
+                "message_count": count,
+            }
         ],
         "custom_data": dict(custom_data) or None,
         "ros_distro": ros_distro,
@@ -103,7 +107,7 @@ def bag_metadata(
 
 def qos_dicts(qos: Sequence[Qos]) -> list[dict[str, Any]]:
     """The QoS profiles as rosbag2 version 9 lists them (rosbags' own conversion)."""
-    return list(dump_qos_v9(list(qos)))
+    return [dict(profile) for profile in dump_qos_v9(list(qos))]
 
 
 @cache
