@@ -34,7 +34,7 @@ from fcctl.status import FAILED
 
 from .conftest import random_record
 from .test_bag import assert_same_record
-from .test_reader import assert_identical
+from .test_reader import assert_both_ways_agree, assert_identical
 
 
 @pytest.fixture(scope="module")
@@ -298,13 +298,7 @@ def _read_both(bag: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[StageRecord,
 def test_the_bulk_read_equals_the_rosbags_read(
     simulated: tuple[StageRecord, Scene], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    record = random_record(seed=5, groups=frozenset(OPTIONAL_GROUPS))
-    record.delta[-1] = np.nan
-    record.phi0[0] = -0.0
-    bag = write_stage(record, tmp_path, "s", plant_decimation=3)
-    fast, general = _read_both(bag, monkeypatch)
-    assert_identical(fast, general)
-    assert_same_record(fast, record, plant_decimation=3)
+    assert_both_ways_agree(_read_both, tmp_path, monkeypatch)
     stage, scene = simulated
     bag = write_stage(stage, tmp_path, "4.4", scene=scene)
     assert_identical(*_read_both(bag, monkeypatch))

@@ -58,16 +58,25 @@ def _read_both(bag: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[StageRecord,
     return bulk, reference
 
 
-def test_bulk_decoding_equals_rosbags_deserialize_on_a_written_log(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+ReadBoth = Callable[[Path, pytest.MonkeyPatch], tuple[StageRecord, StageRecord]]
+
+
+def assert_both_ways_agree(read_both: ReadBoth, tmp_path: Path, mp: pytest.MonkeyPatch) -> None:
+    """A written log with every optional group, a NaN and a negative zero, read two ways:
+    the same record bit for bit, and the one written."""
     record = random_record(seed=5, groups=frozenset(OPTIONAL_GROUPS))
     record.delta[-1] = np.nan
     record.phi0[0] = -0.0
     bag = write_stage(record, tmp_path, "s", plant_decimation=3)
-    bulk, reference = _read_both(bag, monkeypatch)
-    assert_identical(bulk, reference)
-    assert_same_record(bulk, record, plant_decimation=3)
+    first, second = read_both(bag, mp)
+    assert_identical(first, second)
+    assert_same_record(first, record, plant_decimation=3)
+
+
+def test_bulk_decoding_equals_rosbags_deserialize_on_a_written_log(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    assert_both_ways_agree(_read_both, tmp_path, monkeypatch)
 
 
 def test_bulk_decoding_equals_rosbags_deserialize_on_a_simulated_stage(
