@@ -3,9 +3,10 @@
 fcctl's messages come encoded in bulk (`fcctl.logs.cdr`), a topic's messages back to back in
 one buffer. Handing them to an MCAP writer one by one costs more than encoding them (rosbags'
 `Writer`: 0.19 s for the 43 202 messages of a 12 s stage; the `mcap` package's `Writer` with
-zstd: 0.18 s), so `write_mcap` builds the file itself: each channel's Message records (31 bytes
-of header before the payload) as one array of rows, merged into global log-time order, cut
-into chunks of about `CHUNK_SIZE` uncompressed bytes, each chunk compressed with zstd.
+zstd: 0.18 s), so `write_mcap` builds the file itself: the global log-time order of all
+messages first, then each channel's Message records (31 bytes of header before the payload)
+as one array of rows, scattered to their places in one buffer; the chunks, of about
+`CHUNK_SIZE` uncompressed bytes, are slices of it, each compressed with zstd.
 
 The layout is the one rosbags' MCAP writer gives a rosbag2 bag (profile ``ros2``, ``cdr``
 channels, ``ros2msg`` schemas, schema ids in the order of first use, channel ids 1 … n in topic
@@ -35,7 +36,7 @@ from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
+from numpy.lib.stride_tricks import as_strided, sliding_window_view
 
 from fcctl.logs.errors import LogError
 
@@ -117,8 +118,10 @@ def _record(opcode: int, body: bytes) -> bytes:
     return struct.pack("<BQ", opcode, len(body)) + body
 
 
-def _message_records(channel_id: int, channel: ChannelData) -> tuple[bytes, np.ndarray]:
-    """The channel's Message records back to back and their (n + 1,) start offsets."""
+def _place_records(
+    buffer: np.ndarray, positions: np.ndarray, channel_id: int, channel: ChannelData
+) -> None:
+    """Write the channel's Message records into `buffer` (uint8), record i at `positions[i]`."""
     n = len(channel.stamps_ns)
     sizes = np.diff(channel.offsets)
     header = np.empty(n, dtype=_MESSAGE_HEADER)
@@ -128,21 +131,23 @@ def _message_records(channel_id: int, channel: ChannelData) -> tuple[bytes, np.n
     header["sequence"] = 0
     header["log_time"] = channel.stamps_ns
     header["publish_time"] = channel.stamps_ns
-    starts = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(sizes + _HEADER_SIZE, out=starts[1:])
-    if n and np.all(sizes == sizes[0]):  # rows of one size: one array
-        rows = np.empty((n, _HEADER_SIZE + int(sizes[0])), dtype=np.uint8)
+    if n and np.all(sizes == sizes[0]):  # rows of one size (fcctl's topics): one scatter
+        width = _HEADER_SIZE + int(sizes[0])
+        rows = np.empty((n, width), dtype=np.uint8)
         rows[:, :_HEADER_SIZE] = header.view(np.uint8).reshape(n, _HEADER_SIZE)
         rows[:, _HEADER_SIZE:] = np.frombuffer(channel.data, np.uint8).reshape(n, -1)
-        return rows.tobytes(), starts
-    heads = header.tobytes()
-    data = memoryview(channel.data)
+        # Row i of this view is buffer[i:i + width]; the records do not overlap.
+        windows = as_strided(buffer, (len(buffer) - width + 1, width), (1, 1), writeable=True)
+        windows[positions] = rows
+        return
+    heads = header.view(np.uint8).reshape(n, _HEADER_SIZE)
+    data = np.frombuffer(channel.data, np.uint8)
     bounds = channel.offsets.tolist()
-    parts: list[bytes | memoryview] = []
-    for i in range(n):
-        parts.append(heads[i * _HEADER_SIZE : (i + 1) * _HEADER_SIZE])
-        parts.append(data[bounds[i] : bounds[i + 1]])
-    return b"".join(parts), starts
+    for i, at in enumerate(positions.tolist()):
+        buffer[at : at + _HEADER_SIZE] = heads[i]
+        buffer[at + _HEADER_SIZE : at + _HEADER_SIZE + bounds[i + 1] - bounds[i]] = data[
+            bounds[i] : bounds[i + 1]
+        ]
 
 
 def write_mcap(
@@ -182,34 +187,38 @@ def write_mcap(
         )
     prefix = b"".join(schemas) + b"".join(channel_records)  # at the start of the first chunk
 
-    # Every channel's records in one buffer; then the global order, as positions in it.
-    built = [_message_records(i, c) for i, c in enumerate(channels, start=1)]
-    buffer = memoryview(b"".join(records for records, _ in built))
-    bases = np.cumsum([0] + [int(starts[-1]) for _, starts in built])
-    starts = np.concatenate([s[:-1] + b for (_, s), b in zip(built, bases, strict=False)])
-    ends = np.concatenate([s[1:] + b for (_, s), b in zip(built, bases, strict=False)])
+    # The global order, then every record written at its place in one buffer (the prefix
+    # first): the chunks are slices of it.
     stamps = np.concatenate([c.stamps_ns for c in channels]).astype(np.int64)
     ids = np.concatenate(
         [np.full(len(c.stamps_ns), i, dtype=np.uint16) for i, c in enumerate(channels, 1)]
     )
+    sizes = np.concatenate([np.diff(c.offsets) + _HEADER_SIZE for c in channels]).astype(int)
     order = np.argsort(stamps, kind="stable")  # sorted runs: equal stamps keep channel order
-    starts, ends, stamps, ids = starts[order], ends[order], stamps[order], ids[order]
-    sizes = ends - starts
-    total = np.cumsum(sizes)
+    stamps, ids, sizes = stamps[order], ids[order], sizes[order]
+    ends = len(prefix) + np.cumsum(sizes)
+    placed = np.empty(len(order), dtype=np.int64)
+    placed[order] = ends - sizes  # where each channel's records go, in channel order
+    buffer = np.empty(len(prefix) + int(sizes.sum()), dtype=np.uint8)
+    buffer[: len(prefix)] = np.frombuffer(prefix, np.uint8)
+    base = 0
+    for channel_id, channel in enumerate(channels, start=1):
+        count = len(channel.stamps_ns)
+        _place_records(buffer, placed[base : base + count], channel_id, channel)
+        base += count
+    view = buffer.data  # a memoryview of it
 
     out = [MAGIC, _record(HEADER, _string("ros2") + _string(library))]
     position = len(out[0]) + len(out[1])
     chunk_indexes: list[bytes] = []
-    first, n = 0, len(order)
+    first, n, start = 0, len(order), 0
     while first < n or not chunk_indexes:
-        lead = prefix if not chunk_indexes else b""
-        base = (int(total[first - 1]) if first else 0) - len(lead)
         # The chunk ends with the record that takes it beyond CHUNK_SIZE.
-        last = min(n, int(np.searchsorted(total, base + CHUNK_SIZE, side="right")) + 1)
-        spans = zip(starts[first:last].tolist(), ends[first:last].tolist(), strict=True)
-        raw = b"".join([lead, *(buffer[s:e] for s, e in spans)])
+        last = min(n, int(np.searchsorted(ends, start + CHUNK_SIZE, side="right")) + 1)
+        stop = int(ends[last - 1]) if last > first else len(prefix)
+        raw = view[start:stop]
+        where = ends[first:last] - sizes[first:last] - start
         chunk_stamps, chunk_ids = stamps[first:last], ids[first:last]
-        where = len(lead) + np.concatenate([[0], np.cumsum(sizes[first:last])[:-1]])
         begin, end = (int(chunk_stamps[0]), int(chunk_stamps[-1])) if last > first else (0, 0)
         compressed = zstd.compress(raw, level=ZSTD_LEVEL)
         chunk = _record(
@@ -245,7 +254,7 @@ def write_mcap(
         )
         out += [chunk, *indexes]
         position = index_position
-        first = last
+        first, start = last, stop
 
     metadata_indexes = []
     for name, items in metadata:
