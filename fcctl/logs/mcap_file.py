@@ -34,6 +34,7 @@ from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 from itertools import pairwise
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 from numpy.lib.stride_tricks import as_strided, sliding_window_view
@@ -206,12 +207,33 @@ def write_mcap(
         count = len(channel.stamps_ns)
         _place_records(buffer, placed[base : base + count], channel_id, channel)
         base += count
-    view = buffer.data  # a memoryview of it
+    messages = (buffer.data, stamps, ids, sizes, ends)
 
-    out = [MAGIC, _record(HEADER, _string("ros2") + _string(library))]
-    position = len(out[0]) + len(out[1])
+    with open(path, "xb") as stream:
+        _write_file(stream, channels, schemas, channel_records, prefix, metadata, library, messages)
+
+
+def _write_file(
+    stream: BinaryIO,
+    channels: Sequence[ChannelData],
+    schemas: list[bytes],
+    channel_records: list[bytes],
+    prefix: bytes,
+    metadata: Sequence[tuple[str, Mapping[str, str]]],
+    library: str,
+    messages: tuple[memoryview, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+) -> None:
+    """The file of `write_mcap`, written to `stream` chunk by chunk as they are made, so that
+    a process killed meanwhile leaves its whole chunks (`fcctl.logs.recovery`). `messages`:
+    every Message record placed in one buffer (after `prefix`), and per message in file
+    order its log time, channel id, record size and record end in the buffer."""
+    view, stamps, ids, sizes, ends = messages
+    n = len(stamps)
+    out = _Output(stream)
+    out.write(MAGIC)
+    out.write(_record(HEADER, _string("ros2") + _string(library)))
     chunk_indexes: list[bytes] = []
-    first, n, start = 0, len(order), 0
+    first, start = 0, 0
     while first < n or not chunk_indexes:
         # The chunk ends with the record that takes it beyond CHUNK_SIZE.
         last = min(n, int(np.searchsorted(ends, start + CHUNK_SIZE, side="right")) + 1)
@@ -228,6 +250,7 @@ def write_mcap(
             + struct.pack("<Q", len(compressed))
             + compressed,
         )
+        position = out.position
         indexes, index_offsets = [], []
         index_position = position + len(chunk)
         for channel_id in np.unique(chunk_ids).tolist():
@@ -252,23 +275,20 @@ def write_mcap(
                 + struct.pack("<QQ", len(compressed), len(raw)),
             )
         )
-        out += [chunk, *indexes]
-        position = index_position
+        out.write(chunk)
+        for index in indexes:
+            out.write(index)
         first, start = last, stop
 
     metadata_indexes = []
     for name, items in metadata:
         record = _record(METADATA, _string(name) + _map(items))
         metadata_indexes.append(
-            _record(METADATA_INDEX, struct.pack("<QQ", position, len(record)) + _string(name))
+            _record(METADATA_INDEX, struct.pack("<QQ", out.position, len(record)) + _string(name))
         )
-        out.append(record)
-        position += len(record)
-    data_crc = 0
-    for part in out:
-        data_crc = zlib.crc32(part, data_crc)
-    out.append(_record(DATA_END, _u32(data_crc)))
-    position += _DATA_END_SIZE
+        out.write(record)
+    out.write(_record(DATA_END, _u32(out.crc)))
+    position = out.position
 
     counts = np.bincount(ids, minlength=len(channels) + 1)[1:].tolist()
     per_channel = b"".join(struct.pack("<HQ", i, c) for i, c in enumerate(counts, start=1))
@@ -308,9 +328,22 @@ def write_mcap(
     summary_bytes = b"".join(summary) + b"".join(summary_offsets)
     footer = struct.pack("<BQQQ", FOOTER, 20, summary_start, summary_offset_start)
     summary_crc = zlib.crc32(footer, zlib.crc32(summary_bytes))
-    out += [summary_bytes, footer, _u32(summary_crc), MAGIC]
-    with open(path, "xb") as stream:
-        stream.writelines(out)
+    for part in (summary_bytes, footer, _u32(summary_crc), MAGIC):
+        out.write(part)
+
+
+class _Output:
+    """A stream written to, with the bytes written so far and their CRC32."""
+
+    def __init__(self, stream: BinaryIO) -> None:
+        self._stream = stream
+        self.position = 0
+        self.crc = 0
+
+    def write(self, data: bytes | memoryview) -> None:
+        self._stream.write(data)
+        self.position += len(data)
+        self.crc = zlib.crc32(data, self.crc)
 
 
 @dataclass(frozen=True)

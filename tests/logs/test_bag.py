@@ -386,6 +386,7 @@ class _FailingFile:
     def __init__(self, path: Path, mode: str, error: BaseException) -> None:
         self._file = open(path, mode)  # noqa: SIM115 (closed in __exit__)
         self._error = error
+        self._writes = 0
 
     def __enter__(self) -> _FailingFile:
         return self
@@ -393,10 +394,11 @@ class _FailingFile:
     def __exit__(self, *exc: object) -> None:
         self._file.close()
 
-    def writelines(self, parts: Any) -> None:
-        parts = list(parts)
-        self._file.writelines(parts[: len(parts) // 2])  # half of the file is on the disk
-        raise self._error
+    def write(self, data: bytes) -> int:
+        self._writes += 1
+        if self._writes == 4:  # the header and the first chunk are on the disk
+            raise self._error
+        return self._file.write(data)
 
 
 def test_failure_mid_write_leaves_no_bag_and_no_staging(

@@ -29,9 +29,10 @@ from fcctl.plots.run import read_run
 
 REPO = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(REPO), "COLUMNS": "200"}
-#: A stage's log (12 s of the paper's experiment) is some 8 MB: killed at 3 MB, its writer
-#: has written two or three whole chunks of 1 MiB.
-KILL_AT_BYTES = 3_000_000
+#: A stage's log (12 s of the paper's experiment) is some 3.8 MB, its chunks (1 MiB of messages
+#: each) some 0.4 MB compressed: killed at 1.5 MB, its writer has written three whole chunks
+#: and has five to go.
+KILL_AT_BYTES = 1_500_000
 
 
 def fcctl(*argv: str | Path, cwd: Path) -> subprocess.CompletedProcess[str]:
@@ -93,7 +94,7 @@ def complete(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def killed_writing(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int]:
     """A run killed while it wrote its stage's log, and the size the log had reached."""
     base = tmp_path_factory.mktemp("killed_writing")
-    for attempt in range(3):  # the writer takes some 0.5 s: the poll hardly ever misses it
+    for attempt in range(3):  # chunks are written over some 0.05 s: the 1 ms poll catches it
         run = base / f"run{attempt}"
 
         def ready() -> bool:
