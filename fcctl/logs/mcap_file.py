@@ -253,7 +253,8 @@ def _write_file(
         position = out.position
         indexes, index_offsets = [], []
         index_position = position + len(chunk)
-        for channel_id in np.unique(chunk_ids).tolist():
+        for channel_id in np.flatnonzero(np.bincount(chunk_ids)).tolist():  # (no np.unique:
+            # it imports numpy.ma, which `fcctl simulate` does without)
             mine = chunk_ids == channel_id
             pairs = np.empty((int(mine.sum()), 2), dtype="<u8")
             pairs[:, 0], pairs[:, 1] = chunk_stamps[mine], where[mine]
