@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
 from fcctl.errors import ConfigError
-from fcctl.experiment.run_dir import CONFIG, SUMMARY, write_json
+from fcctl.experiment.names import CONFIG, SUMMARY
 from fcctl.files import held, remove_stale_temporaries
 from fcctl.status import COMPLETE, FAILED, INTERRUPTED, KILLED, RUNNING
 
@@ -250,7 +250,6 @@ def recover_run(run_dir: Path) -> Recovery:
         ConfigError: not a run directory, or a run another process is still writing.
         LogError: the half-written log cannot be read or its recovery cannot be written.
     """
-    from fcctl.logs.recovery import partial_logs
     from fcctl.plots.run import read_summary
 
     run_dir = Path(run_dir)
@@ -267,6 +266,8 @@ def recover_run(run_dir: Path) -> Recovery:
     summary = read_summary(run_dir)
     if summary.get("status") != RUNNING:
         return Recovery(run_dir)
+    from fcctl.experiment.run_dir import write_json  # the simulation's modules: only to recover
+    from fcctl.logs.recovery import partial_logs  # the log writer's too
     if held(run_dir):
         raise ConfigError.single(
             str(run_dir),

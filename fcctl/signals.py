@@ -40,6 +40,11 @@ WORLD_FRAME, BASE_FRAME, SENSOR_FRAME, SENSOR_MOVING_FRAME, TCP_FRAME = (
 )
 TCP_REAL_FRAME, EXAGGERATED_FRAME, OBJECT_FRAME = "tcp_real", "sensor_moving_exaggerated", "object"
 
+#: The compensation stages of paper §4, in the paper's order: a record's `stage`, a config's
+#: ``controller.stage`` (`fcctl.config`), the log directories of a run. Here, at the bottom of
+#: the layers, so that what only reads runs (`fcctl plot`) knows them without the config models.
+STAGES = ("none", "4.2", "4.3", "4.4")
+
 #: Rates of the signals: one sample per interface cycle T0, or per plant step.
 CONTROLLER, PLANT = "controller", "plant"
 

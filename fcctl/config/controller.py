@@ -17,8 +17,8 @@ from fcctl.schema import (
     Positive,
     Vec6,
 )
+from fcctl.signals import STAGES as STAGES  # with the signals: `fcctl plot` reads them alone
 
-STAGES = ("none", "4.2", "4.3", "4.4")
 Stage = Literal["none", "4.2", "4.3", "4.4"]
 
 

@@ -14,16 +14,18 @@ lost, a hold that never began, a force held off the desired one by more than
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
-from fcctl.config.models import ExperimentConfig
 from fcctl.ports import PHASE_CONTACT
-from fcctl.signals import StageRecord
 from fcctl.spatial import relative_quaternions, rotate_inverse, rotation_vectors
 from fcctl.status import COMPLETE
+
+if TYPE_CHECKING:  # annotations only: `pose_deviation` (`fcctl plot`) needs no config models
+    from fcctl.config.models import ExperimentConfig
+    from fcctl.signals import StageRecord
 
 #: The hold window starts this long after the desired force has been reached [s].
 SETTLE_TIME = 1.0

@@ -30,16 +30,15 @@ from fcctl.config import LoadedExperiment, resolved_yaml
 from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError, FcctlError, RunInterrupted, SimulationError
 from fcctl.experiment.metrics import json_ready, simulated_time, stage_flags, stage_metrics
+from fcctl.experiment.names import CONFIG, SUMMARY
 from fcctl.experiment.runner import ProgressCallback, StageOutcome, StopCheck, run_stage
 from fcctl.files import holding, write_atomic
 from fcctl.logs.errors import LogError
 from fcctl.spatial import se3_from_config
 from fcctl.status import COMPLETE, FAILED, RUNNING
 
-SUMMARY = "summary.json"
 #: `on_progress(stage, simulated_time_s, duration_s)` of `simulate`.
 StageProgress = Callable[[str, float, float], None]
-CONFIG = "config.yaml"
 
 
 @dataclass

@@ -13,6 +13,8 @@ from fcctl.files import replacing
 
 FORMATS = ("png", "pdf")
 PNG_DPI = 150
+#: Margin around everything drawn [in] (savefig's ``pad_inches`` of ``bbox_inches="tight"``).
+PAD_INCHES = 0.05
 
 _listener: ContextVar[Callable[[Path], None] | None] = ContextVar("fcctl_figures", default=None)
 
@@ -37,28 +39,54 @@ def save_figure(figure: Any, stem: Path, *, note: str | None = None) -> list[Pat
     the figure lacks, e.g. an incomplete run) goes into the files' metadata too: the PNG's
     Description, the PDF's Subject.
 
+    The figure is laid out once, for both files (`laid_out`): the PNG is the one
+    ``savefig(bbox_inches="tight")`` writes, the PDF's axes lie within 0.6 pt of where its own
+    layout would put them, and writing both takes one layout instead of four.
+
     Raises:
         ConfigError: a file cannot be written (the message names it).
     """
     written = []
-    for fmt in FORMATS:
-        path = stem.with_name(f"{stem.name}.{fmt}")
-        try:
-            with replacing(path) as tmp:  # a figure stopped mid-write leaves no half a file
-                figure.savefig(
-                    tmp,
-                    format=fmt,
-                    dpi=PNG_DPI,
-                    bbox_inches="tight",
-                    pad_inches=0.05,
-                    metadata=_metadata(fmt, note),
-                )
-        except OSError as exc:
-            raise ConfigError.single(str(path), f"cannot write the figure: {exc}") from None
-        written.append(path)
+    with laid_out(figure) as bbox:
+        for fmt in FORMATS:
+            path = stem.with_name(f"{stem.name}.{fmt}")
+            try:
+                with replacing(path) as tmp:  # a figure stopped mid-write leaves no half a file
+                    figure.savefig(
+                        tmp,
+                        format=fmt,
+                        dpi=PNG_DPI,
+                        bbox_inches=bbox,
+                        metadata=_metadata(fmt, note),
+                    )
+            except OSError as exc:
+                raise ConfigError.single(str(path), f"cannot write the figure: {exc}") from None
+            written.append(path)
     if (listener := _listener.get()) is not None:
         listener(stem)
     return written
+
+
+@contextmanager
+def laid_out(figure: Any) -> Iterator[Any]:
+    """Within this block `figure` is laid out for `PNG_DPI` and its layout engine is off; yields
+    the area to save [in]: everything drawn, with `PAD_INCHES` around it.
+
+    matplotlib's savefig with ``bbox_inches="tight"`` draws a figure twice per file (once to
+    run its layout engine, constrained layout, and to measure what is drawn, once to write
+    it), each draw recomputing every text's extent. Here the layout runs once, with the
+    renderer of the PNG, and each file is drawn once with the layout kept. The figure's dpi
+    and layout engine are restored afterwards.
+    """
+    engine, dpi = figure.get_layout_engine(), figure.dpi
+    figure.set_dpi(PNG_DPI)
+    try:
+        figure.draw_without_rendering()  # the layout engine runs here, at the PNG's dpi
+        figure.set_layout_engine(None)  # so that savefig neither redraws nor lays out again
+        yield figure.get_tightbbox(figure.canvas.get_renderer()).padded(PAD_INCHES)
+    finally:
+        figure.set_layout_engine(engine)
+        figure.set_dpi(dpi)
 
 
 def _metadata(fmt: str, note: str | None) -> dict[str, Any] | None:

@@ -22,11 +22,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from ruamel.yaml import YAML, YAMLError
 
-from fcctl.config.models import STAGES
 from fcctl.errors import ConfigError, FcctlError
-from fcctl.experiment.run_dir import CONFIG, SUMMARY
+from fcctl.experiment.names import CONFIG, SUMMARY
 from fcctl.files import held
 from fcctl.logs import LogError, read_stage
+from fcctl.signals import STAGES
 from fcctl.status import COMPLETE, FAILED, INTERRUPTED, KILLED, RUNNING
 
 if TYPE_CHECKING:
