@@ -17,7 +17,10 @@ The 1.5 s goal of issue 12 counts on a reader three times as fast as today's (be
 fcctl/logs): the last line estimates the process with such a reader, from the measured
 `read_run`.
 
-Run: ``python benchmarks/bench_plot.py [--runs N]``.
+With ``--against CHECKOUT`` the whole process of another checkout (e.g. main's worktree) is
+timed as well, alternating process by process with this one's, and their ratio printed.
+
+Run: ``python benchmarks/bench_plot.py [--runs N] [--against CHECKOUT]``.
 """
 
 from __future__ import annotations
@@ -58,21 +61,21 @@ PLOT_IMPORTS = (
 BEFORE_IMPORTS = (*PLOT_IMPORTS, "fcctl.experiment.run_dir")
 
 
-def environment() -> dict[str, str]:
-    """This checkout's fcctl first on the path of a child process."""
+def environment(checkout: Path = ROOT) -> dict[str, str]:
+    """The fcctl of `checkout` first on the path of a child process."""
     path = os.environ.get("PYTHONPATH", "")
-    return {**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{path}" if path else str(ROOT)}
+    return {**os.environ, "PYTHONPATH": f"{checkout}{os.pathsep}{path}" if path else str(checkout)}
 
 
-def process_seconds(arguments: list[str]) -> float:
-    """Wall time of one child Python process [s]; it must succeed."""
+def process_seconds(arguments: list[str], checkout: Path = ROOT) -> float:
+    """Wall time of one child Python process running `checkout`'s fcctl [s]; it must succeed."""
     start = time.perf_counter()
     subprocess.run(
         [sys.executable, *arguments],
         check=True,
-        env=environment(),
+        env=environment(checkout),
         stdout=subprocess.DEVNULL,
-        cwd=ROOT,
+        cwd=checkout,
     )
     return time.perf_counter() - start
 
@@ -127,36 +130,45 @@ def render_before(figure: Any) -> dict[str, float]:
     }
 
 
-def in_process(run_dir: Path, rounds: int) -> dict[str, list[float]]:
-    """read_run, and each figure built and written both ways, `rounds` times alternating."""
+def one_round(run_dir: Path) -> tuple[dict[str, float], dict[str, float]]:
+    """read_run, and each figure built and written as now and as before: times [s]."""
+    read, run = timed(lambda: read_run(run_dir))
+    built, figures = timed(lambda: run_figures(run))
+    now = {"read_run": read, "build": built}
+    for stem, figure in figures:
+        for step, seconds in render_now(figure).items():
+            now[f"{stem} {step}"] = seconds
+    before = {}
+    for stem, figure in run_figures(run):
+        for fmt, seconds in render_before(figure).items():
+            before[f"{stem} {fmt}"] = seconds
+    return now, before
+
+
+def in_process(run_dir: Path, rounds: int) -> dict[str, float]:
+    """Medians of `one_round` over `rounds` rounds, after one warm-up round (fonts, caches),
+    keyed "now ..." and "before ..."."""
+    one_round(run_dir)
     samples: dict[str, list[float]] = {}
-
-    def add(key: str, value: float) -> None:
-        samples.setdefault(key, []).append(value)
-
-    for k in range(rounds + 1):  # the first round warms up (fonts, caches): not counted
-        read, run = timed(lambda: read_run(run_dir))
-        built, figures = timed(lambda: run_figures(run))
-        now: dict[str, float] = {"read_run": read, "build": built}
-        for stem, figure in figures:
-            for step, seconds in render_now(figure).items():
-                now[f"{stem} {step}"] = seconds
-        before = {"build": timed(lambda: run_figures(run))[0]}
-        for stem, figure in run_figures(run):
-            for fmt, seconds in render_before(figure).items():
-                before[f"{stem} {fmt}"] = seconds
-        if k:
-            for key, value in now.items():
-                add(f"now {key}", value)
-            for key, value in before.items():
-                add(f"before {key}", value)
-    return samples
+    for _ in range(rounds):
+        now, before = one_round(run_dir)
+        for prefix, times in (("now", now), ("before", before)):
+            for key, value in times.items():
+                samples.setdefault(f"{prefix} {key}", []).append(value)
+    return {key: statistics.median(values) for key, values in samples.items()}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=7, help="processes and rounds (7)")
-    runs = parser.parse_args().runs
+    parser.add_argument(
+        "--against",
+        type=Path,
+        help="another checkout (e.g. main's): its whole fcctl plot process is timed too, "
+        "alternating with this one's",
+    )
+    arguments = parser.parse_args()
+    runs, against = arguments.runs, arguments.against
     with tempfile.TemporaryDirectory(prefix="bench_plot_") as tmp:
         run_dir = Path(tmp) / "run"
         result = simulate(load_experiment(None), run_dir, list(STAGES))
@@ -164,15 +176,24 @@ def main() -> None:
             raise SystemExit(f"the main run did not complete: {result.error}")
         command = ["-m", "fcctl", "plot", str(run_dir), "-q"]
         process_seconds(command)  # warm-up: the OS file cache, nothing else
-        whole = statistics.median(process_seconds(command) for _ in range(runs))
-        pairs = [(import_seconds(PLOT_IMPORTS), import_seconds(BEFORE_IMPORTS)) for _ in range(runs)]
+        ours, theirs = [], []
+        for _ in range(runs):
+            ours.append(process_seconds(command))
+            if against is not None:
+                theirs.append(process_seconds(command, against))
+        whole = statistics.median(ours)
+        pairs = [
+            (import_seconds(PLOT_IMPORTS), import_seconds(BEFORE_IMPORTS)) for _ in range(runs)
+        ]
         imports = statistics.median(p[0] for p in pairs)
         before_imports = statistics.median(p[1] for p in pairs)
-        samples = in_process(run_dir, runs)
-    median = {key: statistics.median(values) for key, values in samples.items()}
+        median = in_process(run_dir, runs)
 
     print("fcctl plot of the main run (point_surface, 4 stages of 12 s):")
     print(f"  whole process          {whole:6.3f} s   (python -m fcctl plot RUN, median of {runs})")
+    if theirs:
+        other = statistics.median(theirs)
+        print(f"  {against!s:22s} {other:6.3f} s   (alternating; ratio {other / whole:.2f})")
     print(f"  its imports            {imports:6.3f} s   (fresh interpreter, median of {runs})")
     print(
         f"  with run_dir as before {before_imports:6.3f} s   "

@@ -268,6 +268,7 @@ def recover_run(run_dir: Path) -> Recovery:
         return Recovery(run_dir)
     from fcctl.experiment.run_dir import write_json  # the simulation's modules: only to recover
     from fcctl.logs.recovery import partial_logs  # the log writer's too
+
     if held(run_dir):
         raise ConfigError.single(
             str(run_dir),

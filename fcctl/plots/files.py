@@ -39,9 +39,10 @@ def save_figure(figure: Any, stem: Path, *, note: str | None = None) -> list[Pat
     the figure lacks, e.g. an incomplete run) goes into the files' metadata too: the PNG's
     Description, the PDF's Subject.
 
-    The figure is laid out once, for both files (`laid_out`): the PNG is the one
-    ``savefig(bbox_inches="tight")`` writes, the PDF's axes lie within 0.6 pt of where its own
-    layout would put them, and writing both takes one layout instead of four.
+    The figure is laid out once, for both files (`laid_out`), instead of twice per file: the
+    PNG is pixel for pixel the one ``savefig(bbox_inches="tight")`` writes, the PDF the same
+    vector drawing with its axes within 0.6 pt of where the PDF renderer's own layout puts
+    them (tests/plots/test_saving.py).
 
     Raises:
         ConfigError: a file cannot be written (the message names it).
