@@ -14,6 +14,7 @@ import dataclasses
 import io
 import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -72,17 +73,25 @@ def logs(point_surface_run: Path) -> RunLogs:
     return read_run(point_surface_run)
 
 
-def incomplete(run: RunLogs) -> RunLogs:
-    """The run saying it is incomplete: its figures carry the red note above everything."""
-    return dataclasses.replace(run, incomplete=("stage 4.4 killed, logged up to t = 2.10 s",))
+@pytest.fixture(params=["complete", "incomplete"])
+def run(request: pytest.FixtureRequest, logs: RunLogs) -> RunLogs:
+    """The run, and the run saying it is incomplete (its figures carry the red note above
+    everything, which the area saved must hold)."""
+    if request.param == "complete":
+        return logs
+    return dataclasses.replace(logs, incomplete=("stage 4.4 killed, logged up to t = 2.10 s",))
 
 
-@pytest.mark.parametrize("complete", [True, False], ids=["complete", "incomplete"])
-def test_each_png_is_the_one_savefig_tight_writes_pixel_for_pixel(
-    logs: RunLogs, complete: bool, tmp_path: Path
-) -> None:
-    run = logs if complete else incomplete(logs)
+def figure_pairs(run: RunLogs) -> Iterator[tuple[str, Figure, Figure]]:
+    """Each figure of `run` twice: one to write as now, one to write the previous way."""
     for (stem, figure), (_, again) in zip(run_figures(run), run_figures(run), strict=True):
+        yield stem, figure, again
+
+
+def test_each_png_is_the_one_savefig_tight_writes_pixel_for_pixel(
+    run: RunLogs, tmp_path: Path
+) -> None:
+    for stem, figure, again in figure_pairs(run):
         png, _ = save_figure(figure, tmp_path / stem)
         before = pixels(previous_way(again, "png"))
         now = pixels(png)
@@ -90,12 +99,8 @@ def test_each_png_is_the_one_savefig_tight_writes_pixel_for_pixel(
         assert np.array_equal(now, before), f"{stem}: {np.count_nonzero(now != before)} values"
 
 
-@pytest.mark.parametrize("complete", [True, False], ids=["complete", "incomplete"])
-def test_each_pdf_stays_vector_and_looks_as_before(
-    logs: RunLogs, complete: bool, tmp_path: Path
-) -> None:
-    run = logs if complete else incomplete(logs)
-    for (stem, figure), (_, again) in zip(run_figures(run), run_figures(run), strict=True):
+def test_each_pdf_stays_vector_and_looks_as_before(run: RunLogs, tmp_path: Path) -> None:
+    for stem, figure, again in figure_pairs(run):
         _, pdf = save_figure(figure, tmp_path / stem)
         data = pdf.read_bytes()
         assert b"/Subtype /Image" not in data, f"{stem}: a raster image in the PDF"
@@ -126,7 +131,7 @@ def test_saving_leaves_the_figure_showing_the_same_and_as_it_was(
 ) -> None:
     """Limits, titles, labels, legends and every sample of every line are those of the
     figure written the previous way; the figure's layout engine and dpi are given back."""
-    for (stem, figure), (_, again) in zip(run_figures(logs), run_figures(logs), strict=True):
+    for stem, figure, again in figure_pairs(logs):
         engine, dpi = figure.get_layout_engine(), figure.dpi
         save_figure(figure, tmp_path / stem)
         previous_way(again, "png")
