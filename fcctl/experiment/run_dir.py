@@ -31,7 +31,13 @@ from fcctl.config.models import ExperimentConfig
 from fcctl.errors import ConfigError, FcctlError, RunInterrupted, SimulationError
 from fcctl.experiment.metrics import json_ready, simulated_time, stage_flags, stage_metrics
 from fcctl.experiment.names import CONFIG, SUMMARY
-from fcctl.experiment.runner import ProgressCallback, StageOutcome, StopCheck, run_stage
+from fcctl.experiment.runner import (
+    ProgressCallback,
+    StageObserver,
+    StageOutcome,
+    StopCheck,
+    run_stage,
+)
 from fcctl.files import holding, write_atomic
 from fcctl.logs.errors import LogError
 from fcctl.spatial import se3_from_config
@@ -39,6 +45,8 @@ from fcctl.status import COMPLETE, FAILED, RUNNING
 
 #: `on_progress(stage, simulated_time_s, duration_s)` of `simulate`.
 StageProgress = Callable[[str, float, float], None]
+#: `observe(stage_config)` of `simulate`: the observer of the stage about to run.
+ObserverFactory = Callable[[ExperimentConfig], StageObserver]
 
 
 @dataclass
@@ -62,6 +70,7 @@ def measure_stage(
     *,
     should_stop: StopCheck | None = None,
     on_progress: ProgressCallback | None = None,
+    observer: StageObserver | None = None,
 ) -> tuple[StageOutcome, dict[str, Any]]:
     """Run one stage (the config's controller.stage) and compute its metrics; no files.
 
@@ -71,7 +80,9 @@ def measure_stage(
     silenced: what is not finite is found and reported as the stage's failure instead.
     """
     with np.errstate(all="ignore"):
-        outcome = run_stage(config, should_stop=should_stop, on_progress=on_progress)
+        outcome = run_stage(
+            config, should_stop=should_stop, on_progress=on_progress, observer=observer
+        )
         record = outcome.record
         try:
             metrics = stage_metrics(record, config, object_normal(config))
@@ -227,6 +238,7 @@ def simulate(
     overwrite: bool = False,
     write_logs: bool = True,
     on_progress: StageProgress | None = None,
+    observe: ObserverFactory | None = None,
 ) -> RunResult:
     """Run the given compensation stages of an experiment into the run directory `out`.
 
@@ -234,7 +246,8 @@ def simulate(
     a marked name and the summary says how the run ended. A log that cannot be written fails
     its stage (`log` null, `log_error` why), a summary that cannot be written fails the run.
     `on_progress(stage, simulated_s, duration_s)` is called as each stage goes on (see
-    `run_stage`).
+    `run_stage`); `observe(stage_config)` gives each stage an observer of its record as it
+    is recorded (`StageObserver`; `fcctl simulate --live`).
 
     Raises:
         ConfigError: bad output directory, one that cannot be written to before anything ran,
@@ -269,6 +282,7 @@ def simulate(
                     cfg,
                     should_stop=should_stop,
                     on_progress=None if on_progress is None else partial(on_progress, stage),
+                    observer=None if observe is None else observe(cfg),
                 )
                 metrics["log"] = write_log(outcome, metrics, out, cfg) if write_logs else None
                 summary["stages"][stage] = metrics

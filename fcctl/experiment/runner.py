@@ -15,6 +15,7 @@ import math
 import time as wallclock
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -36,6 +37,29 @@ StopCheck = Callable[[], str | None]
 ProgressCallback = Callable[[float, float], None]
 #: Interface cycles between two progress calls (0.1 s of simulated time at T0 = 10 ms).
 PROGRESS_CYCLES = 10
+
+
+class StageObserver(Protocol):
+    """Watches a stage's record while it is simulated (`fcctl simulate --live`).
+
+    The loop hands over the record as its rows become final: at the first interface cycle
+    (no rows yet) and every `cycles` cycles after it, `recorded` says how many controller and
+    plant rows are final (the rows the loop converts in bulk, the measured deflection and the
+    contact wrench in the tcp frame, are converted up to there first); at the end, `finished`
+    gets the stage's record as it is returned (all its rows, truncated if the stage stopped
+    early). An observer only reads the record. The time spent in `recorded` (the pacing of
+    --live, say) is not counted in the stage's wall time (`StageOutcome.wall_seconds`,
+    summary.json's `timing.wall_s`).
+    """
+
+    #: Interface cycles between two calls of `recorded` (≥ 1).
+    cycles: int
+
+    def recorded(self, record: StageRecord, n_c: int, n_p: int) -> None:
+        """Controller-rate rows [0, n_c) and plant-rate rows [0, n_p) of `record` are final."""
+
+    def finished(self, record: StageRecord) -> None:
+        """The stage ended; `record` is its final record."""
 
 
 @dataclass(frozen=True)
@@ -73,6 +97,7 @@ def run_stage(
     *,
     should_stop: StopCheck | None = None,
     on_progress: ProgressCallback | None = None,
+    observer: StageObserver | None = None,
 ) -> StageOutcome:
     """Simulate one stage of the experiment.
 
@@ -81,6 +106,7 @@ def run_stage(
         should_stop: polled every interface cycle; returns a signal name to stop the run.
         on_progress: called every `PROGRESS_CYCLES` interface cycles and at the end with the
             simulated time and the stage's duration (s).
+        observer: sees the record as it is recorded (`StageObserver`); None costs nothing.
 
     Returns:
         The stage's record (truncated and marked if the run failed or was interrupted; empty
@@ -101,7 +127,10 @@ def run_stage(
         cycle_seconds = np.zeros(n_cycles)
         readings = np.zeros((n_cycles, 6))
     except MemoryError:
-        return _unallocated(config)
+        outcome = _unallocated(config)
+        if observer is not None:
+            observer.finished(outcome.record)
+        return outcome
     reference = Reference(config)
     model = world.controller_model  # what the controller assumes (controller_model)
     controller = ForceController(
@@ -118,6 +147,9 @@ def run_stage(
     duration = n_steps * world.clock.plant_step
     error: SimulationError | RunInterrupted | None = None
     i_cycle = 0
+    done_c = done_p = 0  # rows converted for the observer
+    every = max(1, observer.cycles) if observer is not None else 0
+    observed = 0.0  # wall time spent in the observer, not the loop's
     start = wallclock.perf_counter()
     try:
         for i_cycle in range(n_cycles):
@@ -129,6 +161,13 @@ def run_stage(
                     raise RunInterrupted(signal_name, t)
             if on_progress is not None and i_cycle % PROGRESS_CYCLES == 0:
                 on_progress(t, duration)
+            if observer is not None and i_cycle % every == 0:
+                _convert_cycles(rec, readings, slice(done_c, i_cycle))
+                _convert_steps(rec, slice(done_p, world.clock.step))
+                done_c, done_p = i_cycle, world.clock.step
+                o0 = wallclock.perf_counter()
+                observer.recorded(rec, done_c, done_p)
+                observed += wallclock.perf_counter() - o0
             reading = sensor.read()
             state = robot.receive()
             measurement = objects.read() if objects is not None else None
@@ -168,18 +207,18 @@ def run_stage(
         error = SimulationError(
             f"internal error: {type(exc).__name__}: {exc}", time=world.clock.time, quantity="fcctl"
         )
-    wall = wallclock.perf_counter() - start
+    wall = wallclock.perf_counter() - start - observed
     if on_progress is not None:
         on_progress(duration if error is None else world.clock.time, duration)
     # Every plant step advanced is kept, those of a period that diverged included (the
     # failing check comes at the next cycle's beginning): they show how it diverged.
     n_rec = n_steps if error is None or i_cycle == n_cycles else world.clock.step
-    for rows in _chunks(i_cycle):  # in bulk, in bounded pieces: no record-sized temporaries
-        rec.measured_deflection[rows] = poses_from_deflections(readings[rows])
-    wrench, quat = rec.contact_wrench_tcp, rec.tcp_pose[:, 3:]
-    for rows in _chunks(n_rec):  # world → real tcp frame
-        wrench[rows, :3] = rotate_inverse(quat[rows], wrench[rows, :3])
-        wrench[rows, 3:] = rotate_inverse(quat[rows], wrench[rows, 3:])
+    # In bulk, in bounded pieces (no record-sized temporaries); the rows not yet converted
+    # for an observer (all of them without one). Row by row the same values either way.
+    for rows in _chunks(i_cycle, done_c):
+        _convert_cycles(rec, readings, rows)
+    for rows in _chunks(n_rec, done_p):
+        _convert_steps(rec, rows)
     counts = InterfaceCounts(
         inner.sent_packets,
         inner.lost_packets,
@@ -189,21 +228,39 @@ def run_stage(
     )
     gains = controller.direct.gains if controller.direct is not None else None
     if error is None:
-        return StageOutcome(rec, None, cycle_seconds, wall, inner.starved_ticks, counts, gains)
-    record = rec.truncated(i_cycle, n_rec)
-    record.status = INTERRUPTED if isinstance(error, RunInterrupted) else FAILED
-    record.message = str(error)
-    return StageOutcome(
-        record, error, cycle_seconds[:i_cycle], wall, inner.starved_ticks, counts, gains
-    )
+        outcome = StageOutcome(rec, None, cycle_seconds, wall, inner.starved_ticks, counts, gains)
+    else:
+        record = rec.truncated(i_cycle, n_rec)
+        record.status = INTERRUPTED if isinstance(error, RunInterrupted) else FAILED
+        record.message = str(error)
+        outcome = StageOutcome(
+            record, error, cycle_seconds[:i_cycle], wall, inner.starved_ticks, counts, gains
+        )
+    if observer is not None:
+        observer.finished(outcome.record)
+    return outcome
 
 
 #: Rows per piece of the bulk conversions after the loop (bounded temporaries).
 CHUNK_ROWS = 1 << 16
 
 
-def _chunks(n: int) -> list[slice]:
-    return [slice(a, min(a + CHUNK_ROWS, n)) for a in range(0, n, CHUNK_ROWS)]
+def _chunks(n: int, start: int = 0) -> list[slice]:
+    """Rows [start, n) in pieces of at most `CHUNK_ROWS`."""
+    return [slice(a, min(a + CHUNK_ROWS, n)) for a in range(start, n, CHUNK_ROWS)]
+
+
+def _convert_cycles(rec: StageRecord, readings: np.ndarray, rows: slice) -> None:
+    """The measured deflection of controller-rate `rows`, in place, from the sensor's
+    readings."""
+    rec.measured_deflection[rows] = poses_from_deflections(readings[rows])
+
+
+def _convert_steps(rec: StageRecord, rows: slice) -> None:
+    """The contact wrench of plant-rate `rows`, in place: world → real tcp frame."""
+    wrench, quat = rec.contact_wrench_tcp, rec.tcp_pose[:, 3:]
+    wrench[rows, :3] = rotate_inverse(quat[rows], wrench[rows, :3])
+    wrench[rows, 3:] = rotate_inverse(quat[rows], wrench[rows, 3:])
 
 
 def check_decision(out: CycleOutput) -> None:
@@ -270,6 +327,7 @@ def _unallocated(config: ExperimentConfig) -> StageOutcome:
 
 __all__ = [
     "InterfaceCounts",
+    "StageObserver",
     "StageOutcome",
     "StopCheck",
     "check_command",

@@ -40,21 +40,14 @@ from fcctl.spatial import (
 )
 
 
-def tf_stride(config: ExperimentConfig) -> int:
-    """Logged plant samples per /tf sample: the largest n with a rate ≥ `logging.tf_rate`."""
-    logged = config.plant.step * config.logging.plant_decimation
-    return max(1, math.floor(1.0 / (config.logging.tf_rate * logged) * (1.0 + 1e-9)))
-
-
-def stage_scene(config: ExperimentConfig, record: StageRecord) -> Scene:
-    """The scene of `record`, a stage simulated with `config`.
+def cell_description(config: ExperimentConfig, *, object_moves: bool) -> StageDescription:
+    """The URDF of the cell a stage is simulated in, and its transforms.
 
     Raises:
-        ConfigError: the URDF cannot be read again (it was when the stage was built).
+        ConfigError: the URDF cannot be read.
     """
-    object_moves = len(record.object_pose) > 0
     T_w_o = se3_from_config(config.task.goal_pose) * se3_from_config(config.contact.object.offset)
-    description = stage_description(
+    return stage_description(
         config.robot.urdf,
         config.robot.flange_frame,
         se3_from_config(config.robot.base_pose),
@@ -62,7 +55,36 @@ def stage_scene(config: ExperimentConfig, record: StageRecord) -> Scene:
         T_w_o,
         object_moves=object_moves,
     )
-    rows = slice(0, None, config.logging.plant_decimation * tf_stride(config))
+
+
+def scene_stride(config: ExperimentConfig) -> int:
+    """Plant rows of the record per /tf sample: the decimation times `tf_stride`."""
+    return config.logging.plant_decimation * tf_stride(config)
+
+
+def tf_stride(config: ExperimentConfig) -> int:
+    """Logged plant samples per /tf sample: the largest n with a rate ≥ `logging.tf_rate`."""
+    logged = config.plant.step * config.logging.plant_decimation
+    return max(1, math.floor(1.0 / (config.logging.tf_rate * logged) * (1.0 + 1e-9)))
+
+
+def stage_scene(
+    config: ExperimentConfig, record: StageRecord, description: StageDescription | None = None
+) -> Scene:
+    """The scene of `record`, a stage simulated with `config`: /tf at every
+    `scene_stride`-th plant row of the record.
+
+    Args:
+        description: the stage's `cell_description`, when the caller has it already (a
+            scene per piece of a record, `fcctl simulate --live`); else composed here.
+
+    Raises:
+        ConfigError: the URDF cannot be read again (it was when the stage was built).
+    """
+    if description is None:
+        description = cell_description(config, object_moves=len(record.object_pose) > 0)
+    object_moves = description.object_moves
+    rows = slice(0, None, scene_stride(config))
     deflection = poses_from_deflections(np.asarray(record.deflection[rows], dtype=np.float64))
     frames = [(p.joint.parent, p.joint.child) for p in description.arm_joints]
     poses = list(arm_poses(description, record.joint_names, record.joint_position[rows]))
@@ -162,4 +184,12 @@ def _v_inverse(phi: np.ndarray) -> np.ndarray:
     return np.eye(3) - 0.5 * hat + c[:, None, None] * (hat @ hat)
 
 
-__all__ = ["arm_poses", "compose", "exaggerated", "stage_scene", "tf_stride"]
+__all__ = [
+    "arm_poses",
+    "cell_description",
+    "compose",
+    "exaggerated",
+    "scene_stride",
+    "stage_scene",
+    "tf_stride",
+]
