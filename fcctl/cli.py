@@ -27,6 +27,8 @@ from fcctl.errors import ConfigError, FcctlError, RunInterrupted, SimulationErro
 
 if TYPE_CHECKING:
     from fcctl.config import LoadedExperiment
+    from fcctl.config.models import ExperimentConfig
+    from fcctl.logs.live import LiveServer
 
 app = typer.Typer(
     name="fcctl",
@@ -305,6 +307,31 @@ def simulate(
             "`fcctl plot` does (also after a failed stage: what was logged).",
         ),
     ] = False,
+    live: Annotated[
+        bool,
+        typer.Option(
+            "--live",
+            help="Also serve the run while it runs on a Foxglove WebSocket server (the log's "
+            "topics and messages, paced to real time x --speed); see docs/live.md.",
+        ),
+    ] = False,
+    speed: Annotated[
+        float | None,
+        typer.Option(
+            "--speed",
+            help="With --live: simulated seconds per real second (> 0); default 1.",
+            metavar="X",
+        ),
+    ] = None,
+    live_address: Annotated[
+        str | None,
+        typer.Option(
+            "--live-address",
+            help="With --live: where to serve, HOST:PORT; default 127.0.0.1:8765 "
+            "(port 0: any free port).",
+            metavar="HOST:PORT",
+        ),
+    ] = None,
     json: JsonOption = False,
     quiet: QuietOption = False,
     verbose: VerboseOption = False,
@@ -321,6 +348,7 @@ def simulate(
     from fcctl.progress import StageProgress
 
     out_ = _output(quiet, verbose, json)
+    _check_live_options(live, speed, live_address)
     overrides = list(set_ or [])
     if stage is None:
         loaded = guarded(lambda: load_experiment(config, overrides))
@@ -334,7 +362,15 @@ def simulate(
     target = out if out is not None else _default_out(loaded.config.name)
     _check_out(target, fresh=True, overwrite=overwrite)
     out_.detail(f"read {loaded.source}; stages {', '.join(stages)}; writing {target}")
-    with stop_on_signals() as flag, StageProgress(enabled=out_.progress) as progress:
+    with contextlib.ExitStack() as stack:
+        server = _live_server(stack, live, live_address, loaded.config, out_)
+        flag = stack.enter_context(stop_on_signals())
+        progress = stack.enter_context(StageProgress(enabled=out_.progress))
+        observe = None
+        if server is not None:
+            from fcctl.experiment.live import LiveRun
+
+            observe = LiveRun(server, 1.0 if speed is None else speed, stages, flag)
         result = guarded(
             lambda: run(
                 loaded,
@@ -343,6 +379,7 @@ def simulate(
                 should_stop=flag,
                 overwrite=overwrite,
                 on_progress=progress,
+                observe=observe,
             )
         )
     for name, metrics in result.summary["stages"].items():
@@ -363,6 +400,51 @@ def simulate(
     out_.document(_directory_document(result.summary, result.directory, figures))
     if result.error is not None:
         _exit(1, f"run failed: {result.error}")
+
+
+def _check_live_options(live: bool, speed: float | None, address: str | None) -> None:
+    """Refuse --speed and --live-address without --live, and bad values of them (exit 2,
+    before any work)."""
+    from fcctl.errors import ConfigError
+
+    def check() -> None:
+        for option, value in (("--speed", speed), ("--live-address", address)):
+            if value is not None and not live:
+                raise ConfigError.single(
+                    str(value), "is for --live only; add --live or leave it out", path=option
+                )
+        if live:
+            from fcctl.logs.live import check_speed, parse_address
+
+            if speed is not None:
+                check_speed(speed)
+            if address is not None:
+                parse_address(address)
+
+    guarded(check)
+
+
+def _live_server(
+    stack: contextlib.ExitStack,
+    live: bool,
+    address: str | None,
+    config: ExperimentConfig,
+    out: Output,
+) -> LiveServer | None:
+    """With --live: the started Foxglove WebSocket server (stopped when `stack` closes), its
+    address said on stderr; a port in use ends the command (exit 2) before anything is
+    written."""
+    if not live:
+        return None
+    from fcctl.config.record import record_groups
+    from fcctl.logs.live import DEFAULT_HOST, DEFAULT_PORT, LiveServer, log_topics, parse_address
+
+    host, port = parse_address(address) if address is not None else (DEFAULT_HOST, DEFAULT_PORT)
+    topics = log_topics(record_groups(config))
+    server = guarded(lambda: LiveServer(host, port, f"fcctl {config.name}", topics))
+    stack.callback(server.close)
+    out.note(f"live: {server.url} (open it in Foxglove: Open connection → Foxglove WebSocket)")
+    return server
 
 
 def _directory_document(summary: dict[str, Any], directory: Path, figures: list[Path]) -> dict:
