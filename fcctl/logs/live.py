@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import threading
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import TYPE_CHECKING
 
 import foxglove
@@ -156,6 +156,31 @@ class Pacer:
             self._sleep(min(left, _SLEEP_SLICE))
 
 
+def in_time_order(
+    encoded: Sequence[_EncodedTopic], pacer: Pacer | None = None
+) -> Iterator[tuple[int, int, bytes]]:
+    """(topic index, log time [ns], payload) of every message of `encoded`, in time order
+    (equal times in the order of the topics, as in the log), in batches of `BATCH_S` of log
+    time: the first message of each batch once `pacer` says the batch's last one is due."""
+    events = sorted(
+        (stamp, k, i)
+        for k, topic in enumerate(encoded)
+        for i, stamp in enumerate(topic.stamps_ns.tolist())
+    )
+    data = [topic.messages.data for topic in encoded]
+    offsets = [topic.messages.offsets.tolist() for topic in encoded]
+    batch_ns = round(BATCH_S * 1e9)
+    end = 0
+    for start, (stamp, k, i) in enumerate(events):
+        if start == end and pacer is not None:  # a new batch: wait for its last message
+            batch = stamp // batch_ns
+            end = start + 1
+            while end < len(events) and events[end][0] // batch_ns == batch:
+                end += 1
+            pacer.wait(events[end - 1][0] * 1e-9)
+        yield k, stamp, data[k][offsets[k][i] : offsets[k][i + 1]]
+
+
 class LiveServer:
     """The Foxglove WebSocket server a run is served on, one stage at a time.
 
@@ -212,28 +237,11 @@ class LiveServer:
         self._server.publish_status(label, StatusLevel.Info, id="fcctl-stage")
 
     def send(self, encoded: Sequence[_EncodedTopic], pacer: Pacer | None = None) -> None:
-        """Send the messages of `encoded` (`encode_rows`) in time order (equal times in the
-        order of the topics), in batches of `BATCH_S` of log time, each once `pacer` says
-        its last log time is due; the once-only topics are kept for later subscribers."""
-        events = sorted(
-            (stamp, k, i)
-            for k, topic in enumerate(encoded)
-            for i, stamp in enumerate(topic.stamps_ns.tolist())
-        )
+        """Send the messages of `encoded` (`encode_rows`) as `in_time_order` releases them;
+        the once-only topics are kept for later subscribers."""
         channels = [self._channels[topic.name] for topic in encoded]
-        data = [topic.messages.data for topic in encoded]
-        offsets = [topic.messages.offsets.tolist() for topic in encoded]
         latched = [topic.name in LATCHED_TOPICS for topic in encoded]
-        batch_ns = round(BATCH_S * 1e9)
-        end = 0
-        for start, (stamp, k, i) in enumerate(events):
-            if start == end and pacer is not None:  # a new batch: wait for its last message
-                batch = stamp // batch_ns
-                end = start + 1
-                while end < len(events) and events[end][0] // batch_ns == batch:
-                    end += 1
-                pacer.wait(events[end - 1][0] * 1e-9)
-            payload = data[k][offsets[k][i] : offsets[k][i + 1]]
+        for k, stamp, payload in in_time_order(encoded, pacer):
             channels[k].log(payload, log_time=stamp)
             if latched[k]:
                 with self._lock:
@@ -298,6 +306,7 @@ __all__ = [
     "Pacer",
     "check_speed",
     "encode_rows",
+    "in_time_order",
     "log_topics",
     "parse_address",
 ]
