@@ -53,6 +53,21 @@ CASES = [
     _cli("cli-configs-bad-kind", ("configs", "--kind", "bogus"), r"no shipped config of kind"),
     _cli("cli-init-unknown-name", ("init", "nonexist_name"), r"no shipped config of that name"),
     _cli("cli-json-on-plot", ("plot", "nonexist", "--json"), r"No such option: --json"),
+    _cli("cli-live-speed-zero", ("simulate", "--live", "--speed", "0"), r"0: --speed: .*> 0"),
+    _cli("cli-live-speed-negative", ("simulate", "--live", "--speed", "-1"), r"--speed: .*> 0"),
+    _cli("cli-live-speed-nan", ("simulate", "--live", "--speed", "nan"), r"nan: --speed: .*finite"),
+    _cli("cli-live-speed-text", ("simulate", "--live", "--speed", "fast"), r"'--speed'"),
+    _cli("cli-speed-without-live", ("simulate", "--speed", "2"), r"--speed: is for --live only"),
+    _cli(
+        "cli-live-address-no-port",
+        ("simulate", "--live", "--live-address", "localhost"),
+        r"localhost: --live-address: expected HOST:PORT",
+    ),
+    _cli(
+        "cli-live-address-port-too-big",
+        ("simulate", "--live", "--live-address", "127.0.0.1:70000"),
+        r"--live-address: expected HOST:PORT",
+    ),
 ]
 
 #: case id -> why it is not handled yet (a strict xfail).
