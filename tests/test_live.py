@@ -38,6 +38,8 @@ SUBPROTOCOL = "foxglove.sdk.v1"
 STAGES = ["none", "4.2", "4.3", "4.4"]
 #: Short stages at 5x real time: 0.3 s of pacing each; the loop runs ~10x faster than that.
 DURATION, SPEED = 1.5, 5.0
+#: The run both the live and the plain process simulate.
+RUN = ("simulate", "--stage", "all", "--set", f"task.duration={DURATION}")
 #: Longest wait for any one thing the server should do [s] (a loaded machine is slow).
 TIMEOUT = 60.0
 MESSAGE_DATA = 1
@@ -158,18 +160,7 @@ class LiveRun:
 def live_run(tmp_path_factory: pytest.TempPathFactory) -> LiveRun:
     out = tmp_path_factory.mktemp("live") / "run"
     argv = _fcctl(
-        "simulate",
-        "--stage",
-        "all",
-        "--set",
-        f"task.duration={DURATION}",
-        "--out",
-        str(out),
-        "--live",
-        "--speed",
-        str(SPEED),
-        "--live-address",
-        "127.0.0.1:0",
+        *RUN, "--out", str(out), "--live", "--speed", str(SPEED), "--live-address", "127.0.0.1:0"
     )
 
     async def watch() -> LiveRun:
@@ -313,16 +304,7 @@ def test_the_logs_are_those_of_a_run_without_live(live_run: LiveRun, tmp_path: P
     metadata.yaml, the same summary but for the wall-clock timings."""
     plain = tmp_path / "plain"
     subprocess.run(
-        _fcctl(
-            "simulate",
-            "--stage",
-            "all",
-            "--set",
-            f"task.duration={DURATION}",
-            "--out",
-            str(plain),
-            "-q",
-        ),
+        _fcctl(*RUN, "--out", str(plain), "-q"),
         env=ENV,
         check=True,
         timeout=5 * TIMEOUT,
