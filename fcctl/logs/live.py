@@ -46,7 +46,7 @@ DEFAULT_HOST, DEFAULT_PORT = "127.0.0.1", 8765
 SCHEMA_ENCODING, MESSAGE_ENCODING = "ros2msg", "cdr"
 
 #: Log time per paced batch [s]: a batch is sent when its last message is due, so that no
-#: message is early and none later than this (in simulated time) than it should be.
+#: message goes out before its time and none more than this much log time after it.
 BATCH_S = 0.02
 
 #: Longest single sleep of the pacing [s], so that a stop request is seen at once.
