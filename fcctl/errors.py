@@ -63,6 +63,10 @@ class ConfigError(FcctlError):
         self.problems = list(problems)
         super().__init__("\n".join(str(p) for p in self.problems))
 
+    def __reduce__(self) -> tuple[type[ConfigError], tuple[list[Problem]]]:
+        # Pickled with its problems (not its message), e.g. from a forked figure writer.
+        return type(self), (self.problems,)
+
     @classmethod
     def single(
         cls,

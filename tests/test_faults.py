@@ -204,11 +204,16 @@ def test_while_plotting_the_complete_run_stays_complete(signame: str, tmp_path: 
 def test_while_a_figure_is_written_the_written_ones_stay_and_no_half_file(
     signame: str, tmp_path: Path
 ) -> None:
+    """The signal comes half-way through the third file one of the two figure writers writes
+    (fcctl.plots.files.save_figures: this process and a forked one, each a share of the
+    figures): the figures finished by then stay, each as PNG and PDF, the one being written is
+    in neither form, and nothing half-written is left."""
     out = tmp_path / "run"
     _ends_interrupted(_run("mid-figure", signame, out), signame)
     assert _summary(out)["status"] == "complete"
     figures = sorted(p.name for p in out.glob("*.p[nd][gf]"))
-    assert len(figures) == 2 and {Path(f).suffix for f in figures} == {".png", ".pdf"}
+    stems = {Path(f).stem for f in figures}
+    assert len(figures) == 2 * len(stems) and 1 <= len(stems) < 3  # whole pairs, not all three
     for path in out.glob("*.p[nd][gf]"):  # each whole: PNG and PDF end as their formats end
         data = path.read_bytes()
         assert data.endswith(b"%%EOF\n") if path.suffix == ".pdf" else b"IEND" in data[-12:]

@@ -18,8 +18,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from rosbags.highlevel import AnyReader, AnyReaderError
-from rosbags.rosbag2 import Reader, ReaderError
 from ruamel.yaml import YAML, YAMLError
 
 from fcctl.logs.cdr import PRIMITIVE_DTYPES, CdrLayout
@@ -158,6 +156,8 @@ def _read_raw(
 
 def _read_raw_rosbags(path: Path, topics: set[str]) -> dict[str, ChannelMessages]:
     """`_read_raw` through rosbags' Reader: any rosbag2 bag it reads."""
+    from rosbags.rosbag2 import Reader, ReaderError  # only for bags of another shape
+
     try:
         with Reader(path) as reader:
             wanted = [c for c in reader.connections if c.topic in topics]
@@ -191,6 +191,9 @@ def read_topic(path: Path, topic: str) -> tuple[np.ndarray, list[Any]]:
     Raises:
         LogError: the bag cannot be read or has no such topic.
     """
+    from rosbags.highlevel import AnyReader, AnyReaderError
+    from rosbags.rosbag2 import ReaderError
+
     path = Path(path)
     stamps: list[int] = []
     messages: list[Any] = []

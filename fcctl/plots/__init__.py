@@ -32,7 +32,7 @@ from fcctl.plots.figures import (
     position_figure,
     stage_label,
 )
-from fcctl.plots.files import FORMATS, save_figure
+from fcctl.plots.files import FORMATS, save_figure, save_figures
 from fcctl.plots.run import RunLogs, StageLog, read_run
 
 if TYPE_CHECKING:
@@ -52,6 +52,8 @@ __all__ = [
     "position_figure",
     "read_run",
     "run_figures",
+    "save_figure",
+    "save_figures",
     "stage_label",
     "write_run_figures",
 ]
@@ -89,11 +91,9 @@ def write_run_figures(run: RunLogs) -> list[Path]:
     (PNG Description, PDF Subject)."""
     if run.directory is None:
         raise ValueError("a run in memory has no directory to write its figures into")
-    note = incomplete_note(run)
-    written: list[Path] = []
-    for stem, figure in run_figures(run):
-        written += save_figure(figure, run.directory / stem, note=note)
-    return written
+    directory = run.directory
+    figures = [(figure, directory / stem) for stem, figure in run_figures(run)]
+    return save_figures(figures, note=incomplete_note(run))
 
 
 def incomplete_note(run: RunLogs) -> str | None:

@@ -24,8 +24,9 @@ from matplotlib.figure import Figure
 from PIL import Image
 from scipy.ndimage import binary_dilation
 
+from fcctl.errors import ConfigError
 from fcctl.plots import RunLogs, read_run, run_figures
-from fcctl.plots.files import PAD_INCHES, PNG_DPI, save_figure
+from fcctl.plots.files import PAD_INCHES, PNG_DPI, save_figure, save_figures
 from tests.plots.conftest import copy_run
 
 #: Ink: a pixel darker than this in any channel (the background is white).
@@ -194,3 +195,33 @@ def test_plotting_a_run_does_not_load_the_simulation(
     assert (run / "fig09_x.png").is_file()
     for module in ("fcctl.experiment.run_dir", "fcctl.experiment.runner", "fcctl.config"):
         assert module not in loaded, f"fcctl plot imports {module}"
+
+
+def test_two_writers_write_the_files_one_writes(logs: RunLogs, tmp_path: Path) -> None:
+    """`save_figures` (a forked writer for about half the figures) gives the same files, byte
+    for byte, as `save_figure` one after the other, and returns them in the figures' order."""
+    serial, parallel = tmp_path / "serial", tmp_path / "parallel"
+    serial.mkdir()
+    parallel.mkdir()
+    one = [p for stem, f in run_figures(logs) for p in save_figure(f, serial / stem)]
+    two = save_figures([(f, parallel / stem) for stem, f in run_figures(logs)])
+    assert [p.name for p in two] == [p.name for p in one]
+    assert len(two) == 6
+    for a, b in zip(one, two, strict=True):
+        assert a.read_bytes() == b.read_bytes(), a.name
+
+
+def test_a_figure_the_forked_writer_cannot_write_is_the_error_it_met(
+    logs: RunLogs, tmp_path: Path
+) -> None:
+    """A file the child cannot write (its directory is gone) raises the ConfigError naming
+    it in the parent, and the parent's own figures are still written whole."""
+    figures = [(f, tmp_path / stem) for stem, f in run_figures(logs)]
+    child_stem = figures[0][1]  # the writers split by axes: the δ/force figure (2) is mine
+    figures[0] = (figures[0][0], tmp_path / "missing" / child_stem.name)
+    with pytest.raises(ConfigError, match=r"missing/fig09_x\.png: cannot write the figure"):
+        save_figures(figures)
+    assert {p.name for p in tmp_path.glob("*.p[nd][gf]")} >= {
+        "fig09_10_delta_force.png",
+        "fig09_10_delta_force.pdf",
+    }
