@@ -196,6 +196,17 @@ class ControllerConfig(Model):
     filter_time_constant: NonNegative = Field(
         0.15, description="first-order smoothing of the desired pose [s]; 0 = none"
     )
+    compensation_input: Literal["smoothed", "raw"] = Field(
+        "smoothed",
+        description="where the stage's (28)-(30) act: smoothed: on the commanded (smoothed) "
+        "desired pose; raw: on the raw desired pose of (7)-(9), before the smoothing (the "
+        "paper's wording; it oscillates, docs/paper-notes.md)",
+    )
+    segment: Literal["predicted", "hold"] = Field(
+        "predicted",
+        description="the segment for a stationary object (§2): predicted: the smoothing's own "
+        "response to the raw desired pose; hold: the desired pose repeated at every knot",
+    )
     contact_threshold: Positive = Field(
         20.0, description="|measured force| that ends the approach and starts force control [N]"
     )

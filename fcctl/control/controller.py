@@ -164,6 +164,8 @@ class ForceController:
             ctrl.detection.torque_filter_time_constant,
         )
         self.smoothing = PoseSmoothing(period, ctrl.filter_time_constant, self.horizon)
+        self.compensate_raw = ctrl.compensation_input == "raw"
+        self.hold_segment = ctrl.segment == "hold"
         self.T_w_d: pin.SE3 | None = None  # the previous cycle's desired pose
 
         self.direct = (
@@ -301,13 +303,19 @@ class ForceController:
             else NO_BAND_INPUTS
         )
         # (28)-(30) revise the commanded desired pose, i.e. the smoothed one: they contract
-        # its deviation from the reference each cycle. Applied to the raw pose instead, (29)
-        # would multiply a raw deviation of a fraction of a millimetre by s/x1 with
-        # x1 = 20 µm, a gain that makes the loop oscillate at the Nyquist frequency.
+        # its deviation from the reference each cycle (compensation_input: raw revises the
+        # raw pose before the smoothing; tests/experiment/test_claims.py compares the two).
         if frame is None:
             previous = self.T_w_d if self.T_w_d is not None else T_w_r
-            T_w_d = compensation.pose(self.smoothing.step(previous, raw), T_w_r, delta, bands)
-            knots = self.smoothing.segment(T_w_d, compensation.pose(raw, T_w_r, delta, bands))
+            revised = compensation.pose(raw, T_w_r, delta, bands)
+            if self.compensate_raw:  # (28)-(30) on the raw pose, then the smoothing
+                T_w_d = self.smoothing.step(previous, revised)
+            else:
+                T_w_d = compensation.pose(self.smoothing.step(previous, raw), T_w_r, delta, bands)
+            if self.hold_segment:  # every knot the new desired pose
+                knots = LazyKnots(self.horizon, lambda _: T_w_d)
+            else:
+                knots = self.smoothing.segment(T_w_d, revised)
             return self.output(t, T_w_r, T_w_d, measured, w_d, knots, detection=detection)
         assert self.moving is not None
         decision = self.moving.contact(
