@@ -41,7 +41,7 @@ from fcctl.experiment.scene import stage_scene
 from fcctl.logs import CONTROLLER_STATE, TOPICS, read_stage, typestore, write_stage
 from fcctl.logs import reader as reader_module
 from fcctl.logs.scene import Scene
-from fcctl.logs.writer import _encode, _encode_scene, custom_data, definition, write_bag
+from fcctl.logs.writer import custom_data, definition, encode_stage, write_bag
 from fcctl.signals import CONTROLLER, PLANT, SIGNALS, TIME, StageRecord
 
 REPEATS = 5
@@ -229,7 +229,7 @@ def main() -> None:
     scene = stage_scene(config, record)
     messages = sum(len(getattr(record, TIME[r])) * n for r, n in ((CONTROLLER, 5), (PLANT, 3)))
     messages += len(scene.times) + 2
-    store = typestore()  # created once per process; not part of any timing
+    typestore()  # created once per process (cached); not part of any timing
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         for name in ("fast", "naive", "signals", "container", "mcap"):
@@ -242,8 +242,7 @@ def main() -> None:
         scene_only = median_seconds(lambda _: stage_scene(config, record), root, fresh=False)
 
         def encode() -> list[Any]:
-            encoded = _encode(record, 1, store)
-            return encoded + _encode_scene(scene, encoded, store)
+            return encode_stage(record, 1, scene)
 
         encoding = median_seconds(lambda _: encode(), root, fresh=False)
         encoded = encode()

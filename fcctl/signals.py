@@ -330,8 +330,13 @@ class StageRecord:
 
     def truncated(self, n_c: int, n_p: int) -> StageRecord:
         """The first n_c controller and n_p plant samples (a run that stopped early)."""
-        rows = {CONTROLLER: n_c, PLANT: n_p}
-        arrays = {s.name: self.__dict__[s.name][: rows[s.rate]] for s in SIGNALS}
+        return self.rows(slice(0, n_c), slice(0, n_p))
+
+    def rows(self, cycles: slice, steps: slice) -> StageRecord:
+        """Rows `cycles` of the controller-rate and `steps` of the plant-rate arrays (views;
+        an optional group not recorded stays without rows)."""
+        rows = {CONTROLLER: cycles, PLANT: steps}
+        arrays = {s.name: self.__dict__[s.name][rows[s.rate]] for s in SIGNALS}
         return StageRecord(self.stage, self.joint_names, self.status, self.message, **arrays)
 
     def cycle_recorder(

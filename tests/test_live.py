@@ -30,8 +30,9 @@ from mcap.reader import make_reader
 from websockets.asyncio.client import ClientConnection
 
 from fcctl.logs import typestore
-from fcctl.logs.live import BATCH_S, Pacer, encode_rows, in_time_order
+from fcctl.logs.live import BATCH_S, Pacer, in_time_order
 from fcctl.logs.scene import ROBOT_DESCRIPTION, TF_STATIC
+from fcctl.logs.writer import encode_stage
 from tests.conftest import REPO
 
 SUBPROTOCOL = "foxglove.sdk.v1"
@@ -356,7 +357,7 @@ def test_the_pacer_is_never_ahead_and_at_most_a_batch_late(speed: float) -> None
     start = clock.now
     released = [
         (stamp, clock.now - start)
-        for _, stamp, _ in in_time_order(encode_rows(record, 1, None), pacer)
+        for _, stamp, _ in in_time_order(encode_stage(record, 1, None), pacer)
     ]
     assert len(released) > 1000
     assert [s for s, _ in released] == sorted(s for s, _ in released)
@@ -408,7 +409,7 @@ def test_pieces_encode_to_the_whole_records_messages() -> None:
     observer = LiveStage(Server(), Pacer(1.0), config, "test")  # type: ignore[arg-type]
     observer.cycles = 7  # pieces that are no multiple of the decimations
     record = run_stage(config, observer=observer).record
-    whole = encode_rows(record, 3, stage_scene(config, record))
+    whole = encode_stage(record, 3, stage_scene(config, record))
 
     def messages(encoded: list) -> Iterator[tuple[str, int, bytes]]:
         for e in encoded:

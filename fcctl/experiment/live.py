@@ -2,7 +2,7 @@
 
 `LiveRun` gives every stage of a run a `LiveStage`, the loop's observer
 (`fcctl.experiment.runner.StageObserver`). Every `PIECE_S` of simulated time it takes the
-record's rows that became final, encodes them as the log will (`fcctl.logs.live.encode_rows`,
+record's rows that became final, encodes them as the log will (`fcctl.logs.writer.encode_stage`,
 the scene of those rows by `stage_scene`) and sends them (`LiveServer.send`), paced: in
 batches of 20 ms of log time, each when real time × speed has reached its last message
 (`Pacer`). Pieces are cut where the log's decimations keep their rows (plant rows from a
@@ -19,10 +19,10 @@ from collections.abc import Callable, Sequence
 
 from fcctl.config.models import ExperimentConfig
 from fcctl.experiment.scene import cell_description, scene_stride, stage_scene
-from fcctl.logs.live import LiveServer, Pacer, encode_rows, log_topics
-from fcctl.logs.writer import LATCHED_TOPICS
+from fcctl.logs.live import LiveServer, Pacer, log_topics
+from fcctl.logs.writer import LATCHED_TOPICS, encode_stage
 from fcctl.robot.description import StageDescription
-from fcctl.signals import CONTROLLER, OPTIONAL_GROUPS, SIGNALS, TIME, StageRecord
+from fcctl.signals import OPTIONAL_GROUPS, StageRecord
 
 #: Simulated time per piece encoded [s] (at least one interface cycle).
 PIECE_S = 0.2
@@ -97,11 +97,11 @@ class LiveStage:
     def _send(self, record: StageRecord, n_c: int, n_p: int) -> None:
         if n_c <= self._next_c and n_p <= self._next_p:
             return
-        signals = _piece(record, slice(self._next_c, n_c), slice(self._next_p, n_p))
+        signals = record.rows(slice(self._next_c, n_c), slice(self._next_p, n_p))
         scene = stage_scene(
-            self._config, _piece(record, slice(0, 0), slice(self._next_tf, n_p)), self._description
+            self._config, record.rows(slice(0, 0), slice(self._next_tf, n_p)), self._description
         )
-        encoded = encode_rows(signals, self._decimation, scene)
+        encoded = encode_stage(signals, self._decimation, scene)
         if self._once_sent:
             encoded = [e for e in encoded if e.name not in LATCHED_TOPICS]
         self._once_sent = True
@@ -109,14 +109,6 @@ class LiveStage:
         self._next_p = _next_multiple(n_p, self._decimation)
         self._next_tf = _next_multiple(n_p, self._stride)
         self._server.send(encoded, self._pacer)
-
-
-def _piece(record: StageRecord, cycles: slice, steps: slice) -> StageRecord:
-    """Rows `cycles` of the controller-rate and `steps` of the plant-rate arrays of `record`
-    (views; the optional groups not recorded stay without rows)."""
-    rows = {rate: cycles if rate == CONTROLLER else steps for rate in TIME}
-    arrays = {s.name: getattr(record, s.name)[rows[s.rate]] for s in SIGNALS}
-    return StageRecord(record.stage, record.joint_names, record.status, record.message, **arrays)
 
 
 def _next_multiple(n: int, k: int) -> int:

@@ -4,8 +4,8 @@
 What a client sees is what the stage's log holds: one channel per topic of the log, with the
 same topic name, schema name, schema encoding (``ros2msg``), schema text (`writer.definition`)
 and message encoding (``cdr``), and the same CDR payloads at the same log times, because the
-messages are encoded by the writer's own functions (`encode_rows`) from the rows of the record
-that are final. `LiveServer.send` gives them to the server in time order, in batches of
+messages are encoded by the writer's own function (`writer.encode_stage`) from the rows of the
+record that are final. `LiveServer.send` gives them to the server in time order, in batches of
 `BATCH_S` of log time, each when `Pacer` says it is due at real time × speed. The scene's
 once-only topics (/robot_description, /tf_static) are sent when the stage starts and again
 whenever a client subscribes to them, as a transient-local publisher's would be (to every
@@ -24,26 +24,20 @@ import math
 import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from typing import TYPE_CHECKING
 
 import foxglove
+import numpy as np
 from foxglove import Channel, Schema
 from foxglove.websocket import ChannelView, Client, ServerListener, StatusLevel
 
 from fcctl.errors import ConfigError
-from fcctl.logs.scene import SCENE_TOPICS, Scene
+from fcctl.logs.mcap_file import MESSAGE_ENCODING, SCHEMA_ENCODING, time_order
+from fcctl.logs.scene import SCENE_TOPICS
 from fcctl.logs.topics import ALL_TOPICS
-from fcctl.logs.types import typestore
-from fcctl.logs.writer import LATCHED_TOPICS, _encode, _encode_scene, _EncodedTopic, definition
-
-if TYPE_CHECKING:
-    from fcctl.signals import StageRecord
+from fcctl.logs.writer import LATCHED_TOPICS, _EncodedTopic, definition
 
 #: The address `fcctl simulate --live` serves on unless told otherwise.
 DEFAULT_HOST, DEFAULT_PORT = "127.0.0.1", 8765
-
-#: Schema encoding and message encoding of every channel, as in the MCAP files.
-SCHEMA_ENCODING, MESSAGE_ENCODING = "ros2msg", "cdr"
 
 #: Log time per paced batch [s]: a batch is sent when its last message is due, so that no
 #: message goes out before its time and none more than this much log time after it.
@@ -51,27 +45,6 @@ BATCH_S = 0.02
 
 #: Longest single sleep of the pacing [s], so that a stop request is seen at once.
 _SLEEP_SLICE = 0.05
-
-
-def encode_rows(
-    record: StageRecord, plant_decimation: int, scene: Scene | None
-) -> list[_EncodedTopic]:
-    """The messages of `record` (a piece of a stage's record, or all of it) and of its
-    `scene`, encoded exactly as `write_stage` encodes them for the log: every topic of the
-    log, in the log's order, each with its log times [ns] and CDR payloads.
-
-    A piece gives the messages of the whole record's rows as long as its plant rows start at
-    a multiple of `plant_decimation` and its scene's at a multiple of the scene's stride (the
-    caller's slicing, `fcctl.experiment.live`).
-
-    Raises:
-        LogError: a record or scene the writer would refuse.
-    """
-    store = typestore()
-    encoded = _encode(record, plant_decimation, store)
-    if scene is not None:
-        encoded += _encode_scene(scene, encoded, store)
-    return encoded
 
 
 def log_topics(groups: Iterable[str]) -> list[tuple[str, str]]:
@@ -162,10 +135,12 @@ def in_time_order(
     """(topic index, log time [ns], payload) of every message of `encoded`, in time order
     (equal times in the order of the topics, as in the log), in batches of `BATCH_S` of log
     time: the first message of each batch once `pacer` says the batch's last one is due."""
-    events = sorted(
-        (stamp, k, i)
-        for k, topic in enumerate(encoded)
-        for i, stamp in enumerate(topic.stamps_ns.tolist())
+    stamps = np.concatenate([topic.stamps_ns for topic in encoded]).astype(np.int64)
+    topic_of = np.concatenate([np.full(len(t.stamps_ns), k) for k, t in enumerate(encoded)])
+    row_of = np.concatenate([np.arange(len(t.stamps_ns)) for t in encoded])
+    order = time_order(stamps)  # the log's order
+    events = list(
+        zip(stamps[order].tolist(), topic_of[order].tolist(), row_of[order].tolist(), strict=True)
     )
     data = [topic.messages.data for topic in encoded]
     offsets = [topic.messages.offsets.tolist() for topic in encoded]
@@ -237,7 +212,7 @@ class LiveServer:
         self._server.publish_status(label, StatusLevel.Info, id="fcctl-stage")
 
     def send(self, encoded: Sequence[_EncodedTopic], pacer: Pacer | None = None) -> None:
-        """Send the messages of `encoded` (`encode_rows`) as `in_time_order` releases them;
+        """Send the messages of `encoded` (`writer.encode_stage`) as `in_time_order` releases them;
         the once-only topics are kept for later subscribers."""
         channels = [self._channels[topic.name] for topic in encoded]
         latched = [topic.name in LATCHED_TOPICS for topic in encoded]
@@ -305,7 +280,6 @@ __all__ = [
     "LiveServer",
     "Pacer",
     "check_speed",
-    "encode_rows",
     "in_time_order",
     "log_topics",
     "parse_address",

@@ -52,6 +52,9 @@ MAGIC = b"\x89MCAP0\r\n"
 HEADER, FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX, CHUNK_INDEX = range(1, 9)
 STATISTICS, METADATA, METADATA_INDEX, SUMMARY_OFFSET, DATA_END = 0x0B, 0x0C, 0x0D, 0x0E, 0x0F
 
+#: Schema encoding and message encoding of every channel (a rosbag2 bag's).
+SCHEMA_ENCODING, MESSAGE_ENCODING = "ros2msg", "cdr"
+
 #: A chunk is closed after the record that takes it beyond this many uncompressed bytes
 #: (rosbags' MCAP writer does the same; `fcctl.logs.recovery` reads whole chunks back).
 CHUNK_SIZE = 2**20
@@ -151,6 +154,13 @@ def _place_records(
         ]
 
 
+def time_order(stamps: np.ndarray) -> np.ndarray:
+    """The order of a log's messages: `stamps` are the channels' log times one channel after
+    the other (each channel's in time order); the indices sort them by time, equal times in
+    channel order (a stable sort of sorted runs)."""
+    return np.argsort(stamps, kind="stable")
+
+
 def write_mcap(
     path: Path,
     channels: Sequence[ChannelData],
@@ -173,7 +183,7 @@ def write_mcap(
                     SCHEMA,
                     struct.pack("<H", schema_ids[channel.schema_name])
                     + _string(channel.schema_name)
-                    + _string("ros2msg")
+                    + _string(SCHEMA_ENCODING)
                     + _string(channel.schema_data),
                 )
             )
@@ -182,7 +192,7 @@ def write_mcap(
                 CHANNEL,
                 struct.pack("<HH", channel_id, schema_ids[channel.schema_name])
                 + _string(channel.topic)
-                + _string("cdr")
+                + _string(MESSAGE_ENCODING)
                 + _map(channel.metadata),
             )
         )
@@ -195,7 +205,7 @@ def write_mcap(
         [np.full(len(c.stamps_ns), i, dtype=np.uint16) for i, c in enumerate(channels, 1)]
     )
     sizes = np.concatenate([np.diff(c.offsets) + _HEADER_SIZE for c in channels]).astype(int)
-    order = np.argsort(stamps, kind="stable")  # sorted runs: equal stamps keep channel order
+    order = time_order(stamps)
     stamps, ids, sizes = stamps[order], ids[order], sizes[order]
     ends = len(prefix) + np.cumsum(sizes)
     placed = np.empty(len(order), dtype=np.int64)
@@ -453,7 +463,7 @@ def _read(data: bytes, topics: set[str]) -> dict[str, ChannelMessages]:
     if not chunk_indexes or counts is None:
         raise _Shape
     wanted = {i: c for i, c in channels.items() if c[0] in topics}
-    if any(encoding != "cdr" for _, _, encoding in wanted.values()):
+    if any(encoding != MESSAGE_ENCODING for _, _, encoding in wanted.values()):
         raise _Shape
 
     parts: dict[int, list[memoryview]] = {i: [] for i in wanted}

@@ -112,13 +112,31 @@ def write_stage(
         raise LogError(f"plant_decimation must be an integer >= 1, got {plant_decimation!r}")
     directory = Path(directory)
     target = _target(directory, name)
-    store = typestore()
-    encoded = _encode(record, int(plant_decimation), store)
-    if scene is not None:
-        encoded += _encode_scene(scene, encoded, store)
+    encoded = encode_stage(record, int(plant_decimation), scene)
     with staged_bag(directory, name) as bag:
         write_bag(bag, encoded, _custom_data(record, int(plant_decimation)))
     return target
+
+
+def encode_stage(
+    record: StageRecord, plant_decimation: int, scene: Scene | None = None
+) -> list[_EncodedTopic]:
+    """The messages of `record` and of its `scene`, as a stage log holds them: every topic of
+    the log, in the log's order, each with its log times [ns] and CDR payloads (what
+    `write_stage` writes, and `fcctl simulate --live` serves).
+
+    `record` may be a piece of a stage's record: it gives the messages of the whole record's
+    rows as long as its plant rows start at a multiple of `plant_decimation` and its scene's
+    at a multiple of the scene's stride (the slicing of `fcctl.experiment.live`).
+
+    Raises:
+        LogError: a record or scene the writer refuses.
+    """
+    store = typestore()
+    encoded = _encode(record, plant_decimation, store)
+    if scene is not None:
+        encoded += _encode_scene(scene, encoded, store)
+    return encoded
 
 
 #: Suffix of the staging directory a bag is written in (`staged_bag`).

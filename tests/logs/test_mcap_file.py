@@ -23,10 +23,10 @@ from fcctl.logs.scene import Scene
 from fcctl.logs.writer import (
     ROS_DISTRO,
     _encode,
-    _encode_scene,
     _EncodedTopic,
     custom_data,
     definition,
+    encode_stage,
     offered_qos,
 )
 from fcctl.signals import OPTIONAL_GROUPS, StageRecord
@@ -149,9 +149,7 @@ def test_a_simulated_stage_with_its_scene_is_what_rosbags_writer_made_of_it(
 ) -> None:
     record, scene = simulated
     bag = write_stage(record, tmp_path, "4.4", scene=scene)
-    store = typestore()
-    encoded = _encode(record, 1, store)
-    encoded += _encode_scene(scene, encoded, store)
+    encoded = encode_stage(record, 1, scene)
     custom = custom_data(record.stage, record.status, record.message, 1, record.joint_names)
     (tmp_path / "ref").mkdir()
     reference = rosbags_bag(encoded, tmp_path / "ref", "4.4", custom)
