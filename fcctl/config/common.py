@@ -10,9 +10,9 @@ the rotation about **y**. 6-vectors are (x, y, z, α, β, γ) = (translation, ro
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import field_validator
+from pydantic import AfterValidator
 
 from fcctl.schema import Model, Vec3
 
@@ -22,15 +22,19 @@ Axis6 = Literal["x", "y", "z", "alpha", "beta", "gamma"]
 AXES6: tuple[Axis6, ...] = ("x", "y", "z", "alpha", "beta", "gamma")
 
 
+def _angle_below_pi(value: Vec3) -> Vec3:
+    if math.hypot(*value) >= math.pi:  # hypot: no overflow for absurd inputs
+        raise ValueError("rotation angle |rotvec| must be below π rad")
+    return value
+
+
+#: A rotation vector [rad] (axis × angle, `pin.exp3`) of an angle below π: one rotation, one
+#: vector.
+RotationVector = Annotated[Vec3, AfterValidator(_angle_below_pi)]
+
+
 class PoseConfig(Model):
     """A rigid transform: translation [m] and rotation vector [rad] (axis × angle, `pin.exp3`)."""
 
     position: Vec3 = (0.0, 0.0, 0.0)
-    rotvec: Vec3 = (0.0, 0.0, 0.0)
-
-    @field_validator("rotvec")
-    @classmethod
-    def _angle_below_pi(cls, value: Vec3) -> Vec3:
-        if math.hypot(*value) >= math.pi:  # hypot: no overflow for absurd inputs
-            raise ValueError("rotation angle |rotvec| must be below π rad")
-        return value
+    rotvec: RotationVector = (0.0, 0.0, 0.0)

@@ -13,11 +13,10 @@ controller commands for the tcp it assumes.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, model_validator
 
+from fcctl.config.common import RotationVector
 from fcctl.schema import (
     Matrix6,
     Model,
@@ -85,19 +84,12 @@ class ToolModelConfig(Model):
     tcp_offset_error: Vec3 = Field(
         (0.0, 0.0, 0.0), description="added to the tcp offset, sensor frame [m]"
     )
-    tcp_rotation: Vec3 | None = Field(
+    tcp_rotation: RotationVector | None = Field(
         None, description="ˢR_a as rotation vector [rad]; null: tool.tcp_rotation"
     )
-    tcp_rotation_error: Vec3 = Field(
+    tcp_rotation_error: RotationVector = Field(
         (0.0, 0.0, 0.0), description="rotation vector turning the tcp, tcp axes [rad]"
     )
-
-    @field_validator("tcp_rotation", "tcp_rotation_error")
-    @classmethod
-    def _angle_below_pi(cls, value: Vec3 | None) -> Vec3 | None:
-        if value is not None and math.hypot(*value) >= math.pi:
-            raise ValueError("rotation angle |rotvec| must be below π rad")
-        return value
 
 
 class ControllerModelConfig(Model):

@@ -17,7 +17,17 @@ from fcctl.schema import (
     check_stiffness_matrix,
 )
 
-__all__ = ["SensorConfig", "check_stiffness_matrix"]
+__all__ = ["SensorConfig", "check_stiffness_matrix", "given_stiffness"]
+
+
+def given_stiffness(matrix: Matrix6 | None, diagonal: PositiveVec6 | None) -> np.ndarray | None:
+    """The 6×6 stiffness a section gives, as a full matrix or per axis; None if neither (at
+    most one of them is set: the sections' validators see to it)."""
+    if matrix is not None:
+        return np.array(matrix, dtype=float)
+    if diagonal is not None:
+        return np.diag(np.array(diagonal, dtype=float))
+    return None
 
 
 class SensorConfig(Model):

@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from fcctl.config.models import ExperimentConfig
+from fcctl.config.sensor import given_stiffness
 from fcctl.model.arm import MountGeometry
 from fcctl.spatial import se3
 
@@ -62,12 +63,8 @@ class ControllerModel:
         """
         section = config.controller_model
         sensor, tool = section.sensor, section.tool
-        if sensor.stiffness_matrix is not None:
-            K = np.array(sensor.stiffness_matrix, dtype=float)
-        elif sensor.stiffness_diagonal is not None:
-            K = np.diag(np.array(sensor.stiffness_diagonal, dtype=float))
-        else:
-            K = np.array(plant_stiffness, dtype=float)
+        given = given_stiffness(sensor.stiffness_matrix, sensor.stiffness_diagonal)
+        K = np.array(plant_stiffness, dtype=float) if given is None else given
         if not sensor.coupling:
             K = np.diag(np.diag(K))
         root = np.sqrt(np.array(sensor.stiffness_scale, dtype=float))

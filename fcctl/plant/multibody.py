@@ -24,6 +24,7 @@ import pinocchio as pin
 
 from fcctl.compiled import engine_in_use, kernels, model_joints
 from fcctl.config.models import ExperimentConfig
+from fcctl.config.sensor import given_stiffness
 from fcctl.errors import SimulationError
 from fcctl.linalg import solve
 from fcctl.model.arm import MountGeometry
@@ -35,11 +36,10 @@ LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 def sensor_stiffness(config: ExperimentConfig) -> np.ndarray:
     """6×6 stiffness at the sensor centre, sensor frame, SI (resolved config)."""
     sensor = config.sensor
-    if sensor.stiffness_matrix is not None:
-        return np.array(sensor.stiffness_matrix, dtype=float)
-    if sensor.stiffness_diagonal is not None:
-        return np.diag(np.array(sensor.stiffness_diagonal, dtype=float))
-    raise ValueError("sensor.design must be resolved before building the plant")
+    stiffness = given_stiffness(sensor.stiffness_matrix, sensor.stiffness_diagonal)
+    if stiffness is None:
+        raise ValueError("sensor.design must be resolved before building the plant")
+    return stiffness
 
 
 @dataclass(frozen=True)
