@@ -52,9 +52,14 @@ def pose_deviation(reference: np.ndarray, poses: np.ndarray) -> np.ndarray:
 def normal_force(record: StageRecord, normal_world: np.ndarray) -> np.ndarray:
     """Force the robot exerts along the object normal at plant rate [N] (ground truth):
     −n · (R f_tcp) = −(Rᵀ n) · f_tcp per plant step."""
-    quaternions = record.tcp_pose[:, 3:]
-    normal_tcp = rotate_inverse(quaternions, np.broadcast_to(normal_world, (len(quaternions), 3)))
+    normal_tcp = _normal_in_tcp(record, normal_world)
     return np.asarray(-np.sum(normal_tcp * record.contact_wrench_tcp[:, :3], axis=1))
+
+
+def _normal_in_tcp(record: StageRecord, normal_world: np.ndarray) -> np.ndarray:
+    """The object normal in the real tcp's axes per plant step, Rᵀ n."""
+    quaternions = record.tcp_pose[:, 3:]
+    return rotate_inverse(quaternions, np.broadcast_to(normal_world, (len(quaternions), 3)))
 
 
 def _drift(t: np.ndarray, values: np.ndarray, start: float) -> tuple[float, float]:
@@ -267,8 +272,7 @@ def _transient_metrics(
 def tilt_to_normal(record: StageRecord, normal_world: np.ndarray) -> np.ndarray:
     """Angle between the real tcp's z axis and the object's normal (into it) per plant step
     [rad]: how far the tool's face is from lying flat on the object's (full contact)."""
-    quaternions = record.tcp_pose[:, 3:]
-    n = rotate_inverse(quaternions, np.broadcast_to(normal_world, (len(quaternions), 3)))
+    n = _normal_in_tcp(record, normal_world)
     return np.asarray(np.arctan2(np.hypot(n[:, 0], n[:, 1]), n[:, 2]))
 
 

@@ -33,6 +33,11 @@ def on_figure_saved(listener: Callable[[Path], None]) -> Iterator[None]:
         _listener.reset(token)
 
 
+def figure_files(stem: Path) -> list[Path]:
+    """The files `save_figure` writes for `stem`, in `FORMATS` order."""
+    return [stem.with_name(f"{stem.name}.{fmt}") for fmt in FORMATS]
+
+
 def save_figures(figures: Sequence[tuple[Any, Path]], *, note: str | None = None) -> list[Path]:
     """`save_figure` for each (figure, stem), in two processes where the platform forks.
 
@@ -81,7 +86,7 @@ def save_figures(figures: Sequence[tuple[Any, Path]], *, note: str | None = None
         raise detail
     for index in theirs:
         figure, stem = figures[index]
-        written[index] = [stem.with_name(f"{stem.name}.{fmt}") for fmt in FORMATS]
+        written[index] = figure_files(stem)
         if (listener := _listener.get()) is not None:
             listener(stem)
     return [path for index in range(len(figures)) for path in written[index]]
@@ -160,8 +165,7 @@ def save_figure(
     """
     written = []
     with laid_out(figure) as bbox:
-        for fmt in FORMATS:
-            path = stem.with_name(f"{stem.name}.{fmt}")
+        for fmt, path in zip(FORMATS, figure_files(stem), strict=True):
             try:
                 with replacing(path) as tmp:  # a figure stopped mid-write leaves no half a file
                     figure.savefig(
