@@ -1076,12 +1076,125 @@ def robot_sim_command(
             "overruns": outcome.overruns,
             "dropped": dict(side.dropped),
             "sensor_records": None if sensor is None else sensor.sent,
+            "largest_step_rad": outcome.largest_step,
+            "largest_velocity_change_rad_s": outcome.largest_velocity_change,
             "message": outcome.message,
             "realtime": refused is None,
         }
     )
     if outcome.status != COMPLETE:
         _exit(1, f"robot-sim: {outcome.message}")
+
+
+@app.command("drive")
+def drive_command(
+    config: Annotated[
+        Path | None,
+        typer.Argument(
+            help="Experiment YAML (task, controller, sensor, safety: and drive: sections); "
+            "default: the paper's point-surface experiment."
+        ),
+    ] = None,
+    robot: Annotated[
+        str,
+        typer.Option(
+            "--robot",
+            help="rsi://HOST:PORT or egm://HOST:PORT: where fcctl listens for the robot "
+            "(the robot controller is configured to send there).",
+            metavar="URL",
+        ),
+    ] = "",
+    sensor: Annotated[
+        str,
+        typer.Option(
+            "--sensor",
+            help="ati-netft://IP[:PORT] (RDT over UDP), virtual (the config's sensor, tool "
+            "and contact on the robot's measured pose: a virtual wall) or "
+            "replay:RUN_DIR/STAGE; default virtual.",
+            metavar="URL",
+        ),
+    ] = "virtual",
+    stage: Annotated[
+        str | None,
+        typer.Option(
+            "--stage",
+            help="Compensation stage: none, 4.2, 4.3 or 4.4; default: the config's "
+            "controller.stage.",
+        ),
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help="Run directory; default runs/NAME-TIME.")
+    ] = None,
+    overwrite: OverwriteOption = False,
+    set_: SetOption = None,
+    json: JsonOption = False,
+    quiet: QuietOption = False,
+    verbose: VerboseOption = False,
+) -> None:
+    """Drive a real robot: the paper's controller in real time over KUKA RSI or ABB EGM.
+
+    The controller runs on its own 10 ms clock; a process of its own answers every robot
+    packet from the newest predictive segment, through the safety supervisor (the config's
+    safety: section). It waits for the robot's first packet (drive.first_packet_timeout),
+    runs the config's task.duration, then ramps the robot to a hold. It writes the run
+    directory of fcctl simulate, with the robot's measured state and the interface timing.
+    Exit 0 when the stage completed, 1 when it failed (a limit, the robot stopped sending),
+    2 on bad input. Commission with --sensor virtual first: docs/real-robots.md.
+    """
+    from fcctl.drivers.urls import parse_robot_url, parse_sensor_url
+    from fcctl.experiment.drive import drive
+    from fcctl.experiment.interrupt import stop_on_signals
+    from fcctl.experiment.report import stage_lines
+
+    out_ = _output(quiet, verbose, json)
+    if not robot:
+        _fail(2, "error: --robot: give rsi://HOST:PORT or egm://HOST:PORT (where fcctl listens)")
+    robot_url = guarded(lambda: parse_robot_url(robot))
+    sensor_url = guarded(lambda: parse_sensor_url(sensor))
+    overrides = list(set_ or [])
+    if stage is None:
+        from fcctl.config import load_experiment
+
+        loaded = guarded(lambda: load_experiment(config, overrides))
+    else:
+        loaded = guarded(partial(_load_stage, config, overrides, stage, f"--stage {stage}"))
+    target = out if out is not None else _default_out(loaded.config.name)
+    _check_out(target, fresh=True, overwrite=overwrite)
+    with stop_on_signals() as flag:
+        result = guarded(
+            lambda: drive(
+                loaded,
+                target,
+                loaded.config.controller.stage,
+                robot_url,
+                sensor_url,
+                should_stop=flag,
+                overwrite=overwrite,
+                say=out_.note,
+            )
+        )
+    summary = result.summary
+    for name, metrics in summary["stages"].items():
+        out_.say("\n".join(stage_lines(name, metrics)))
+        timing = metrics.get("drive", {})
+        latency = timing.get("answer_latency_ms", {})
+        if latency.get("p50") is not None:
+            out_.say(
+                f"stage {name}: {timing['packets_answered']} packets every "
+                f"{timing['robot_cycle_ms']:g} ms answered in p50 {latency['p50']:.3f} / p99 "
+                f"{latency['p99']:.3f} / p99.9 {latency['p99_9']:.3f} / max "
+                f"{latency['max']:.3f} ms; {timing['answers_late']} late, "
+                f"{timing['packets_missed']} missed; controller cycle p99 "
+                f"{timing['controller_duration_ms']['p99']:.2f} ms, "
+                f"{timing['controller_late']} late"
+            )
+    realtime = summary.get("drive", {}).get("realtime_refused")
+    if realtime:
+        out_.note(f"drive: the answering process was not at real-time priority: {realtime}")
+    out_.say(f"run directory: {result.directory}  (status: {summary['status']})")
+    out_.document(_directory_document(summary, result.directory, []))
+    if result.error is not None:
+        _exit(1, f"drive failed: {result.error}")
 
 
 @app.command("configs")

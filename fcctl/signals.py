@@ -109,6 +109,7 @@ _F8, _U1, _BOOL = np.dtype(np.float64), np.dtype(np.uint8), np.dtype(np.bool_)
 _STATE = "/fcctl/controller/state"
 _TRACKING = "/fcctl/object/tracking"
 _IMPEDANCE = "/fcctl/impedance/state"
+_DRIVE_ROBOT, _DRIVE_CONTROLLER = "/fcctl/drive/robot", "/fcctl/drive/controller"
 
 #: The table: every recorded array, in the order of `StageRecord`.
 SIGNALS: tuple[Signal, ...] = (
@@ -214,6 +215,22 @@ SIGNALS: tuple[Signal, ...] = (
     Signal("feedforward_torque", CONTROLLER, (JOINTS,), _F8,
            "/fcctl/robot/feedforward_torque", "effort", group="feedforward",
            source="robot.tau_contact", unit="N m", doc="τcd = Jᵀ fd per joint (§2.1)"),
+    # -- fcctl drive: the robot's packets (at the plant rate: a drive's plant is the robot,
+    # one row per packet) and the controller's cycles on the drive's clock -------------------
+    Signal("answer_latency", PLANT, (), _F8, _DRIVE_ROBOT, "answer_latency", group="drive",
+           unit="s", doc="a robot packet's arrival to its answer's send"),
+    Signal("execution_time", PLANT, (), _F8, _DRIVE_ROBOT, "execution_time", group="drive",
+           unit="s", doc="when the robot executes the answer: its target's sample time"),
+    Signal("command_state", PLANT, (), _U1, _DRIVE_ROBOT, "command_state", group="drive",
+           codes="COMMAND_*", doc="the supervisor's state (following, stopping, stopped)"),
+    Signal("commanded_position", PLANT, (JOINTS,), _F8, _DRIVE_ROBOT, "commanded_position",
+           group="drive", unit="rad", doc="the joints the answer commands"),
+    Signal("cycle_duration", CONTROLLER, (), _F8, _DRIVE_CONTROLLER, "duration",
+           group="drive", source="timing.duration", unit="s",
+           doc="the controller cycle's computation on the drive's clock"),
+    Signal("cycle_lateness", CONTROLLER, (), _F8, _DRIVE_CONTROLLER, "lateness",
+           group="drive", source="timing.lateness", unit="s",
+           doc="how late the controller cycle began after its due time"),
 )  # fmt: skip
 
 #: The rows by name.

@@ -40,7 +40,7 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"plots"}),
     frozenset({"comparisons", "sweeps"}),
     frozenset({"directories"}),
-    frozenset({"cli", "bench", "progress", "__main__", "__init__", "api"}),
+    frozenset({"cli", "bench", "progress", "__main__", "__init__", "api", "sil"}),
 )
 #: Allowed imports between units of the same layer (importer, imported).
 SIDEWAYS = frozenset(

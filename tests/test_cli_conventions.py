@@ -26,7 +26,7 @@ runner = CliRunner()
 yaml = YAML(typ="safe", pure=True)  # YAML 1.2, as fcctl writes it (1e-05 is a float)
 SHORT = ["--set", "task.duration=1.5"]  # contact is made at about 0.6 s
 COMMANDS = [c.name or c.callback.__name__ for c in app.registered_commands]
-JSON_COMMANDS = ["simulate", "validate", "design-sensor", "sweep", "compare", "robot-sim"]
+JSON_COMMANDS = ["simulate", "validate", "design-sensor", "sweep", "compare", "robot-sim", "drive"]
 
 
 def _flat(text: str) -> str:

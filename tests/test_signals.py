@@ -38,7 +38,9 @@ def test_the_table_has_one_row_per_name_and_well_formed_rows() -> None:
         assert signal.source is None or signal.rate == CONTROLLER, signal.name
         assert signal.codes is None or signal.dtype.kind in "iu", signal.name
     assert {s.name for s in SIGNALS if s.rate == PLANT} == PLANT_RATE
-    assert list(OPTIONAL_GROUPS) == ["interface", "object", "tracking", "impedance", "feedforward"]
+    assert list(OPTIONAL_GROUPS) == [
+        "interface", "object", "tracking", "impedance", "feedforward", "drive"
+    ]  # fmt: skip
     assert set(TIME.values()) <= set(BY_NAME)
 
 

@@ -1,6 +1,6 @@
 """The `drive` section: the wire formats of real robots' and sensors' real-time interfaces.
 
-What `fcctl drive` (to come) needs to speak to a robot controller or a sensor exactly as it
+What `fcctl drive` needs to speak to a robot controller or a sensor exactly as it
 is configured on the other side: KUKA RSI's element names, Type attribute, units and kind
 of correction, as the RSI configuration file on the robot says; ABB EGM's packet limit;
 the ATI Net F/T's port and calibration counts. The defaults match the RSI configuration of
@@ -16,7 +16,7 @@ from typing import Annotated, Literal
 
 from pydantic import AfterValidator, Field
 
-from fcctl.schema import Integer, Model, Positive
+from fcctl.schema import Integer, Model, NonNegative, Positive
 
 _XML_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*\Z")
 
@@ -139,8 +139,36 @@ class NetFtConfig(Model):
 
 
 class DriveConfig(Model):
-    """Real robots' and sensors' wire formats (read by `fcctl drive` and `fcctl robot-sim`)."""
+    """Real robots' and sensors' wire formats (read by `fcctl drive` and `fcctl robot-sim`),
+    and the timing of the robot's side that `fcctl drive` cannot measure."""
 
+    round_trip: NonNegative = Field(
+        0.0,
+        description="network round trip between fcctl and the robot controller [s] (ping "
+        "it; about 0 on loopback): half of it is taken off each packet's arrival time",
+    )
+    robot_delay: NonNegative = Field(
+        0.0,
+        description="what the robot's own chain adds before a target reaches its servo [s] "
+        "(interpolation, filters: its documentation or a measurement); the targets are "
+        "sampled that much later",
+    )
+    first_packet_timeout: Positive = Field(
+        10.0,
+        description="how long fcctl drive waits for the robot's first packet before it gives "
+        "up [s] (start the RSI or EGM program on the robot within it)",
+    )
+    end_hold: Positive = Field(
+        5.0,
+        description="after the controller's end, the robot is ramped to a hold and held "
+        "until it stops sending, at most this long [s] (end the RSI or EGM motion on the "
+        "robot within it)",
+    )
+    robot_timeout: Positive = Field(
+        0.1,
+        description="a running robot that sends nothing for this long has stopped (RSI's or "
+        "EGM's own timeout, an emergency stop) [s]: the drive ends as failed",
+    )
     rsi: RsiConfig = RsiConfig()
     egm: EgmConfig = EgmConfig()
     netft: NetFtConfig = NetFtConfig()

@@ -78,6 +78,16 @@ class NetFtSensor:
             "the Net F/T on, at this IP and port, and is RDT enabled on its settings page?"
         )
 
+    def request(self) -> None:
+        """Ask for the stream (again), without waiting: for a caller that polls (`poll`)."""
+        self.endpoint.send(self.codec.start_request())
+
+    def poll(self) -> SensorReading | None:
+        """The newest reading that arrived (every record queued is taken first), None
+        before the first one; never waits."""
+        self._take(0.0)
+        return self.newest
+
     def read(self) -> SensorReading:
         """The newest reading that arrived (every record queued is taken first)."""
         self._take(0.0)

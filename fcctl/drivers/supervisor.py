@@ -41,6 +41,12 @@ FOLLOWING, STOPPING, STOPPED = "following", "stopping", "stopped"
 #: free-space moves (≈ 1 m/s²) is well below it.
 MIN_DEFAULT_FORCE = 100.0
 
+#: The default force limit in desired forces: the paper's approach (60 kg tool, 10 mm/s)
+#: meets the surface with a sensor-force peak of 1.9-2.5 times the desired force (stages
+#: none to 4.4, tests/drivers/test_supervisor.py measures it), which a limit of twice the
+#: desired force would stop.
+DEFAULT_FORCE_FACTOR = 3.0
+
 
 @dataclass(frozen=True)
 class Violation:
@@ -105,7 +111,8 @@ class SafetyLimits:
     ) -> SafetyLimits:
         """The limits of `config.safety` for a robot cycle [s] and the robot's model.
 
-        Default force: twice the desired force, at least `MIN_DEFAULT_FORCE`; default torque:
+        Default force: `DEFAULT_FORCE_FACTOR` times the desired force, at least
+        `MIN_DEFAULT_FORCE`; default torque:
         that force on the tcp's lever arm about the sensor centre (|tool.tcp_offset|) plus
         twice the desired torque.
         """
@@ -113,7 +120,7 @@ class SafetyLimits:
         wrench = np.array(config.controller.desired_wrench)
         force = safety.max_force
         if force is None:
-            force = max(2.0 * float(np.linalg.norm(wrench[:3])), MIN_DEFAULT_FORCE)
+            force = max(DEFAULT_FORCE_FACTOR * float(np.linalg.norm(wrench[:3])), MIN_DEFAULT_FORCE)
         torque = safety.max_torque
         if torque is None:
             lever = float(np.linalg.norm(config.tool.tcp_offset))
@@ -278,6 +285,14 @@ class Supervisor:
             raise ValueError(f"the robot starts outside its joint limits: {outside.detail}")
         self._last = Command(start, q0, np.zeros_like(q0), kinematics.tcp_pose(q0), FOLLOWING)
         self._stop_from = self._last
+        self._ending = False
+
+    def end(self) -> None:
+        """Ramp to a hold from the last command sent, as after a violation but without one
+        (the drive's end: the controller has finished); every later `step` follows the ramp."""
+        if self.violation is None and not self._ending:
+            self._ending = True
+            self._stop_from = self._last
 
     @property
     def status(self) -> str | None:
@@ -301,7 +316,7 @@ class Supervisor:
             reading: the newest sensor reading (None: none yet).
             segment_arrival: when the newest segment arrived (None: none yet) [s].
         """
-        if self.violation is None:
+        if self.violation is None and not self._ending:
             q = target.joint_positions
             pose = self.kin.tcp_pose(q)
             violation = self._check(now, target, pose, reference, reading, segment_arrival)

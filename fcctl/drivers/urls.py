@@ -33,6 +33,12 @@ class RobotUrl:
     host: str
     port: int
 
+    @property
+    def text(self) -> str:
+        """The URL, as the user gives it (an IPv6 host in brackets)."""
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"{self.protocol}://{host}:{self.port}"
+
 
 @dataclass(frozen=True)
 class SensorUrl:
@@ -42,6 +48,14 @@ class SensorUrl:
     host: str | None = None
     port: int | None = None
     stage_log: Path | None = None
+
+    @property
+    def text(self) -> str:
+        """The URL, as the user gives it."""
+        if self.kind == "ati-netft":
+            host = f"[{self.host}]" if self.host and ":" in self.host else self.host
+            return f"ati-netft://{host}:{self.port}"
+        return "virtual" if self.kind == "virtual" else f"replay:{self.stage_log}"
 
 
 def _host_port(text: str, option: str, forms: str, default_port: int | None) -> tuple[str, int]:

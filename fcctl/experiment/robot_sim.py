@@ -129,6 +129,11 @@ class RobotSimOutcome:
         overruns: cycles that began after their due time (the simulation did not keep up).
         message: what happened, with the time, for a stop or a failure.
         record: the plant's ground truth at every servo step run.
+        largest_step: the largest change of the joint target from one cycle to the next
+            [rad] (on any joint).
+        largest_velocity_change: the largest change of the target's velocity (its step over
+            the cycle) from one cycle to the next [rad/s]: what a jump in the commanded path,
+            or a hold of a moving target, shows as.
     """
 
     status: str
@@ -137,6 +142,8 @@ class RobotSimOutcome:
     overruns: int
     message: str
     record: StageRecord
+    largest_step: float = 0.0
+    largest_velocity_change: float = 0.0
 
 
 class RobotSimulator:
@@ -176,6 +183,7 @@ class RobotSimulator:
         # The sensor's readout at the robot cycle (its own noise stream, after the world's).
         rng = np.random.default_rng([config.seed, 1])
         self.readout = SensorReadout(config.sensor, rng, self.cycles)
+        self._steps = TargetSteps(len(world.q0))
 
     def state(self, cycle: int) -> RobotCycleState:
         """The robot's report at the start of `cycle` (the plant as it is now)."""
@@ -209,10 +217,12 @@ class RobotSimulator:
             side.send(self.state(k))
             answer = side.receive(clock.now() + self.window)
             t = k * self.cycle
+            before = loop.q_target
             try:
                 loop.tick(t, self._joints(answer))
             except ValueError as exc:
                 return self._outcome(FAILED, k, overruns, f"at t = {t:.3f} s: {exc}")
+            self._steps.see(loop.q_target - before, self.cycle)
             if loop.missed_in_a_row > self.max_missed:
                 message = (
                     f"the robot stopped at t = {t:.3f} s: {loop.missed_in_a_row} answers "
@@ -236,4 +246,31 @@ class RobotSimulator:
         return self.loop.joints_of(answer.pose)
 
     def _outcome(self, status: str, cycles: int, overruns: int, message: str) -> RobotSimOutcome:
-        return RobotSimOutcome(status, cycles, self.loop.missed, overruns, message, self.record)
+        steps = self._steps
+        return RobotSimOutcome(
+            status,
+            cycles,
+            self.loop.missed,
+            overruns,
+            message,
+            self.record,
+            steps.largest_step,
+            steps.largest_velocity_change,
+        )
+
+
+class TargetSteps:
+    """The largest step of the joint target between two cycles, and the largest change of
+    its velocity (the step over the cycle) between two cycles."""
+
+    def __init__(self, joints: int) -> None:
+        self.largest_step = 0.0
+        self.largest_velocity_change = 0.0
+        self._velocity = np.zeros(joints)
+
+    def see(self, step: np.ndarray, cycle: float) -> None:
+        velocity = step / cycle
+        self.largest_step = max(self.largest_step, float(np.abs(step).max()))
+        change = float(np.abs(velocity - self._velocity).max())
+        self.largest_velocity_change = max(self.largest_velocity_change, change)
+        self._velocity = velocity

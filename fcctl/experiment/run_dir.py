@@ -229,6 +229,21 @@ def save_summary(out: Path, summary: dict[str, Any]) -> OSError | None:
     return None
 
 
+def summary_head(loaded: LoadedExperiment, stages: Sequence[str]) -> dict[str, Any]:
+    """summary.json of a run that has begun: what ran, `running`, no stage yet."""
+    config = loaded.config
+    return {
+        "fcctl_version": __version__,
+        "name": config.name,
+        "source": loaded.source,
+        "config": CONFIG,
+        "seed": config.seed,
+        "status": RUNNING,
+        "planned_stages": list(stages),  # what a run killed hard had still to do
+        "stages": {},
+    }
+
+
 def simulate(
     loaded: LoadedExperiment,
     out: Path,
@@ -256,16 +271,7 @@ def simulate(
     """
     config = loaded.config
     created = prepare_directory(out, overwrite)
-    summary: dict[str, Any] = {
-        "fcctl_version": __version__,
-        "name": config.name,
-        "source": loaded.source,
-        "config": CONFIG,
-        "seed": config.seed,
-        "status": RUNNING,
-        "planned_stages": list(stages),  # what a run killed hard had still to do
-        "stages": {},
-    }
+    summary = summary_head(loaded, stages)
     result = RunResult(out, summary)
     with holding(out):  # while held, another command sees the run is in progress
         try:

@@ -19,7 +19,14 @@ import numpy as np
 
 from fcctl.logs.cdr import CdrLayout, FieldSpec
 from fcctl.logs.errors import LogError
-from fcctl.logs.types import CONTROLLER_STATE, IMPEDANCE_STATE, INTERFACE_STATE, OBJECT_TRACKING
+from fcctl.logs.types import (
+    CONTROLLER_STATE,
+    DRIVE_CONTROLLER,
+    DRIVE_ROBOT,
+    IMPEDANCE_STATE,
+    INTERFACE_STATE,
+    OBJECT_TRACKING,
+)
 from fcctl.signals import (  # the frame ids of the logged topics (docs/design.md §5)
     BASE_FRAME,
     PLANT,
@@ -226,6 +233,13 @@ ALL_TOPICS: tuple[Topic, ...] = (
         {"header.frame_id": BASE_FRAME, "name": Meta.JOINT_NAMES},
         {"position": 0, "velocity": 0, "effort": Meta.JOINT_COUNT},
     ),
+    Topic(
+        "/fcctl/drive/robot",
+        DRIVE_ROBOT,
+        {"header.frame_id": BASE_FRAME},
+        {"commanded_position": Meta.JOINT_COUNT},
+    ),
+    Topic("/fcctl/drive/controller", DRIVE_CONTROLLER, {"header.frame_id": WORLD_FRAME}),
 )
 
 #: The topics every stage bag has, in the order of the bag's connections.

@@ -19,9 +19,19 @@ CONTROLLER_STATE = "fcctl_msgs/msg/ControllerState"
 INTERFACE_STATE = "fcctl_msgs/msg/InterfaceState"
 OBJECT_TRACKING = "fcctl_msgs/msg/ObjectTracking"
 IMPEDANCE_STATE = "fcctl_msgs/msg/ImpedanceState"
+#: `fcctl drive`'s timing: each robot packet and its answer, each controller cycle.
+DRIVE_ROBOT = "fcctl_msgs/msg/DriveRobot"
+DRIVE_CONTROLLER = "fcctl_msgs/msg/DriveController"
 
 #: Every fcctl message type, registered in `typestore()`.
-FCCTL_TYPES = (CONTROLLER_STATE, INTERFACE_STATE, OBJECT_TRACKING, IMPEDANCE_STATE)
+FCCTL_TYPES = (
+    CONTROLLER_STATE,
+    INTERFACE_STATE,
+    OBJECT_TRACKING,
+    IMPEDANCE_STATE,
+    DRIVE_ROBOT,
+    DRIVE_CONTROLLER,
+)
 
 
 def message_definition(msgtype: str) -> str:

@@ -10,6 +10,8 @@ find_package(geometry_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ControllerState.msg"
+  "msg/DriveController.msg"
+  "msg/DriveRobot.msg"
   "msg/ImpedanceState.msg"
   "msg/InterfaceState.msg"
   "msg/ObjectTracking.msg"

@@ -374,7 +374,9 @@ def test_the_defaults_are_conservative() -> None:
       25 times the paper's approach speed; 0.5 rad/s: at the tool's 0.4 m lever 0.2 m/s;
     - deviation from the programmed path: 20 mm and 0.1 rad, four times the 5 mm overtravel;
       the paper's tilts are tens of mrad (Fig. 10), the uncompensated stage's drift inside;
-    - force: twice the desired 100 N; torque: that force on the 0.40 m lever;
+    - force: three times the desired 100 N (the contact transient's peak is 1.9-2.5 times it:
+      `test_the_default_force_limit_lets_the_papers_contact_transient_through`); torque: that
+      force on the 0.40 m lever;
     - deflection: 90 % of the range, before the sensor saturates and the controller is blind;
     - sensor watchdog: 30 ms, three controller periods; controller watchdog: 40 ms, so that it
       trips (plus the latency, one period and a 12 ms robot cycle) before the 80 ms segment
@@ -394,7 +396,7 @@ def test_the_defaults_are_conservative() -> None:
     lever = np.linalg.norm(config.tool.tcp_offset)
     assert defaults.correction_angular_speed * lever <= defaults.correction_speed
     assert defaults.max_deviation >= 4 * config.task.approach.overtravel
-    assert at4.force == pytest.approx(2 * np.linalg.norm(config.controller.desired_wrench[:3]))
+    assert at4.force == pytest.approx(3 * np.linalg.norm(config.controller.desired_wrench[:3]))
     assert at4.torque == pytest.approx(at4.force * lever)
     np.testing.assert_allclose(at4.deflection, 0.9 * np.array(config.sensor.range))
     period = config.interface.period
@@ -440,3 +442,30 @@ def test_the_watchdog_must_trip_before_the_sampler_runs_out_of_the_segment() -> 
     problem = watchdog_within_segment(short, 0.004)
     assert problem is not None
     assert "safety.controller_timeout" in problem and "interface.horizon_cycles" in problem
+
+
+@pytest.mark.parametrize("stage", ["none", "4.2", "4.3", "4.4"])
+def test_the_default_force_limit_lets_the_papers_contact_transient_through(stage: str) -> None:
+    """The paper's approach (60 kg tool at 10 mm/s) meets the surface at 0.64 s with a
+    sensor-force peak far above the desired force; the default limit must let it through
+    with a margin, or the supervisor would stop the paper's own experiment. The peak is the
+    supervisor's own measure (`SensorLoad`, tared at the start) of the plant's true
+    deflection at every plant step."""
+    from scipy.spatial.transform import Rotation
+
+    from fcctl.config import load_experiment
+    from fcctl.experiment.run_dir import stage_config
+    from fcctl.experiment.runner import run_stage
+
+    config = stage_config(load_experiment(None, ["task.duration=1.0"]).config, stage)
+    record = run_stage(config).record
+    load = SensorLoad.from_config(config)
+    rotations = Rotation.from_quat(record.tcp_pose[:, 3:]).as_matrix()  # x, y, z, w
+    load.tare(record.deflection[0], rotations[0])
+    peak = max(
+        float(np.linalg.norm(load.wrench(d, R)[:3]))
+        for d, R in zip(record.deflection, rotations, strict=True)
+    )
+    desired = float(np.linalg.norm(config.controller.desired_wrench[:3]))
+    limit = SafetyLimits.from_config(config, 0.004, paper_robot().kin).force
+    assert 1.5 * desired < peak < limit / 1.15

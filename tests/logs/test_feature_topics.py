@@ -79,7 +79,8 @@ def test_a_malformed_group_is_refused_naming_the_field(tmp_path: Path) -> None:
 
 def test_a_run_with_the_optional_features_logs_their_topics(tmp_path: Path) -> None:
     """A simulated run with lost packets, a tracked moving object and impedance: the topics
-    are there and read back as recorded."""
+    are there and read back as recorded (every optional group but fcctl drive's timing,
+    which tests/experiment/test_drive.py reads back)."""
     from fcctl.config import load_experiment
     from fcctl.experiment.run_dir import simulate
 
@@ -96,7 +97,7 @@ def test_a_run_with_the_optional_features_logs_their_topics(tmp_path: Path) -> N
     result = simulate(loaded, tmp_path / "run", ["none"])
     record = result.outcomes["none"].record
     back = read_stage(tmp_path / "run" / "none")
-    for group in OPTIONAL_GROUPS:
+    for group in OPTIONAL_GROUPS.keys() - {"drive"}:
         assert record.has(group) and back.has(group), group
         for name in OPTIONAL_GROUPS[group]:
             np.testing.assert_array_equal(getattr(back, name), getattr(record, name), name)
