@@ -41,9 +41,9 @@ class SafetyConfig(Model):
     )
     max_force: Positive | None = Field(
         None,
-        description="force the sensor measures beyond its free-space load [N]; null: three "
-        "times the desired force (the paper's contact transient peaks at 1.9-2.5 times), at "
-        "least 100 N",
+        description="force the sensor measures beyond its free-space load [N]; null: four "
+        "times the desired force (the paper's impact on the surface peaks at 1.9-3.1 times), "
+        "at least 100 N",
     )
     max_torque: Positive | None = Field(
         None,

@@ -42,10 +42,12 @@ FOLLOWING, STOPPING, STOPPED = "following", "stopping", "stopped"
 MIN_DEFAULT_FORCE = 100.0
 
 #: The default force limit in desired forces: the paper's approach (60 kg tool, 10 mm/s)
-#: meets the surface with a sensor-force peak of 1.9-2.5 times the desired force (stages
-#: none to 4.4, tests/drivers/test_supervisor.py measures it), which a limit of twice the
-#: desired force would stop.
-DEFAULT_FORCE_FACTOR = 3.0
+#: meets the surface with a short sensor-force peak of 1.9-2.5 times the desired force in
+#: fcctl simulate (stages none to 4.4; tests/drivers/test_supervisor.py measures it) and of
+#: up to 3.1 times in software in the loop, where the supervisor sees every 4 ms reading of
+#: robot-sim's servo at the impact; a limit of twice the desired force stopped the paper's
+#: own experiment.
+DEFAULT_FORCE_FACTOR = 4.0
 
 
 @dataclass(frozen=True)

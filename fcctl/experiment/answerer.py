@@ -201,8 +201,9 @@ class AnswererSetup:
         endpoint: the bound socket the robot sends to; kinematics: the robot's model (the
             process's own copy); q_limits are its; joint_count: n;
         robot, segment, sensor: the mailboxes' names (sensor: None unless netft);
-        netft: the started Net F/T port, read here; stop: set by the controller at its end;
-        results: where the rows and counts go at the end; duration: the controller's [s].
+        netft: the Net F/T port, read here; stop: set by the controller at its end;
+        results: where the rows and counts go at the end (receiver: the other end, closed
+        here); duration: the controller's [s].
     """
 
     config: ExperimentConfig
@@ -217,6 +218,7 @@ class AnswererSetup:
     netft: NetFtSensor | None
     stop: Event
     results: Connection
+    receiver: Connection
     duration: float
     parent: int = field(default_factory=os.getpid)  # made in the controller's process
 
@@ -271,6 +273,8 @@ def answer(setup: AnswererSetup) -> None:
     """The answering process's body: the loop, then the results down the pipe."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the controller's process handles Ctrl-C
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    setup.receiver.close()  # the controller's end: with it closed here, a report to a dead
+    # controller fails at once instead of filling the pipe and waiting for ever
     refused = realtime_priority()
     gc.disable()
     report: dict[str, Any] = {"realtime": refused}
@@ -280,6 +284,8 @@ def answer(setup: AnswererSetup) -> None:
         report["error"] = f"internal error in the answering process: {type(exc).__name__}: {exc}"
     try:
         setup.results.send(report)
+    except OSError:
+        pass  # the controller's process is gone (killed): nobody to report to
     finally:
         setup.results.close()
         setup.endpoint.close()
@@ -327,7 +333,7 @@ def _loop(setup: AnswererSetup) -> dict[str, Any]:
     reading: SensorReading | None = None
     ended: str | None = None
     stop_at: float | None = None
-    lost = late = superseded = older = 0
+    lost = superseded = older = 0
     parent = setup.parent
     while True:
         got = endpoint.receive(side.parse, drive.robot_timeout)
@@ -336,33 +342,41 @@ def _loop(setup: AnswererSetup) -> dict[str, Any]:
             if stop_at is None and not setup.stop.is_set():
                 ended = SILENT  # the robot stopped sending while the controller ran
             break
-        while (more := endpoint.receive(side.parse, 0.0)) is not None:
-            superseded += 1  # an older packet queued behind a newer: only the newest is answered
-            got = more
-        packet = got.value
+        # Every packet queued is counted; only the newest of them is answered (an older one's
+        # cycle is past: answering it would send a stale IPOC).
+        newest = None
+        while got is not None:
+            packet = got.value
+            if side.joints(packet) is None:
+                counts["no joints"] += 1
+            elif not side.newer(packet, previous):
+                older += 1  # a repeated or reordered packet: its cycle is past, never answered
+            else:
+                if newest is not None:
+                    superseded += 1  # a newer one came before it was answered: late
+                arrival = got.arrival_ns * 1e-9 - start
+                stamp = side.stamp_ms(packet)
+                if robot_cycle is None:
+                    interval = (
+                        stamp - previous_stamp
+                        if stamp is not None and previous_stamp is not None
+                        else (arrival - previous_arrival) * 1e3
+                    )
+                    robot_cycle = robot_cycle_of(interval, setup.protocol)
+                    if robot_cycle is not None:
+                        limits = SafetyLimits.from_config(cfg, robot_cycle, kin)
+                        supervisor = Supervisor(limits, kin, load, q0, 0.0)
+                elif stamp is not None and previous_stamp is not None:
+                    gap = round((stamp - previous_stamp) * 1e-3 / robot_cycle) - 1
+                    lost += max(gap, 0)  # the robot's cycles whose packets never arrived
+                previous, previous_stamp, previous_arrival = packet, stamp, arrival
+                newest = got
+            got = endpoint.receive(side.parse, 0.0)
+        if newest is None:
+            continue
+        packet = newest.value
+        arrival = newest.arrival_ns * 1e-9 - start
         joints = side.joints(packet)
-        if joints is None:
-            counts["no joints"] += 1
-            continue
-        if not side.newer(packet, previous):
-            older += 1  # a repeated or reordered packet: its cycle is past, never answered
-            continue
-        arrival = got.arrival_ns * 1e-9 - start
-        stamp = side.stamp_ms(packet)
-        if robot_cycle is None:
-            interval = (
-                stamp - previous_stamp
-                if stamp is not None and previous_stamp is not None
-                else (arrival - previous_arrival) * 1e3
-            )
-            robot_cycle = robot_cycle_of(interval, setup.protocol)
-            if robot_cycle is not None:
-                limits = SafetyLimits.from_config(cfg, robot_cycle, kin)
-                supervisor = Supervisor(limits, kin, load, q0, 0.0)
-        elif stamp is not None and previous_stamp is not None:
-            gap = round((stamp - previous_stamp) * 1e-3 / robot_cycle) - 1
-            lost += max(gap, 0)  # the robot's cycles whose packets never arrived
-        previous, previous_stamp, previous_arrival = packet, stamp, arrival
         joints = np.asarray(joints, dtype=float)
         status = VIOLATED if _violated(supervisor) else RUNNING
         robot.write(_robot_row(status, arrival, joints, start))
@@ -400,8 +414,6 @@ def _loop(setup: AnswererSetup) -> dict[str, Any]:
             command = supervisor.step(now, target, ref, reading, segment_arrival)
         endpoint.send(side.answer(packet, command))
         latency = time.monotonic() - start - arrival
-        if robot_cycle is not None and latency > robot_cycle:
-            late += 1
         rows.add(
             arrival,
             latency,
@@ -431,7 +443,6 @@ def _loop(setup: AnswererSetup) -> dict[str, Any]:
         "robot_cycle": robot_cycle,
         "rows": rows.arrays(),
         "lost": lost,
-        "late": late,
         "superseded": superseded,
         "older": older,
         "stale_segments": sampler.stale_segments,

@@ -329,6 +329,7 @@ def _run(
         netft=netft,
         stop=stop,
         results=sender,
+        receiver=receiver,
         duration=config.task.duration,
     )
     process = context.Process(target=answer, args=(setup,), name="fcctl-drive-answerer")
@@ -631,15 +632,19 @@ def drive_timing(
     latency = rows["latency"] if rows is not None else np.zeros(0)
     period = config.interface.period
     answered = len(latency)
+    superseded = int(report.get("superseded", 0))
     late = int((latency > cycle).sum()) if cycle else 0
     return {
         "robot_cycle_ms": None if cycle is None else cycle * 1e3,
         "packets_answered": answered,
         "answer_latency_ms": _percentiles(latency),
         "answers_late": late,
-        "answered_in_time_share": (answered - late) / answered if answered else None,
+        # A packet superseded before it was answered missed its cycle as well.
+        "answered_in_time_share": (
+            (answered - late) / (answered + superseded) if answered else None
+        ),
         "packets_missed": report.get("lost", 0),
-        "packets_superseded": report.get("superseded", 0),
+        "packets_superseded": superseded,
         "packets_older": report.get("older", 0),
         "packets_dropped": report.get("dropped", {}),
         "segments_stale": report.get("stale_segments", 0),

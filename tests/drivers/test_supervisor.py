@@ -374,9 +374,9 @@ def test_the_defaults_are_conservative() -> None:
       25 times the paper's approach speed; 0.5 rad/s: at the tool's 0.4 m lever 0.2 m/s;
     - deviation from the programmed path: 20 mm and 0.1 rad, four times the 5 mm overtravel;
       the paper's tilts are tens of mrad (Fig. 10), the uncompensated stage's drift inside;
-    - force: three times the desired 100 N (the contact transient's peak is 1.9-2.5 times it:
-      `test_the_default_force_limit_lets_the_papers_contact_transient_through`); torque: that
-      force on the 0.40 m lever;
+    - force: four times the desired 100 N (the impact's peak is 1.9-2.5 times it in
+      simulation, `test_the_default_force_limit_lets_the_papers_contact_transient_through`,
+      up to 3.1 times in software in the loop); torque: that force on the 0.40 m lever;
     - deflection: 90 % of the range, before the sensor saturates and the controller is blind;
     - sensor watchdog: 30 ms, three controller periods; controller watchdog: 40 ms, so that it
       trips (plus the latency, one period and a 12 ms robot cycle) before the 80 ms segment
@@ -396,7 +396,7 @@ def test_the_defaults_are_conservative() -> None:
     lever = np.linalg.norm(config.tool.tcp_offset)
     assert defaults.correction_angular_speed * lever <= defaults.correction_speed
     assert defaults.max_deviation >= 4 * config.task.approach.overtravel
-    assert at4.force == pytest.approx(3 * np.linalg.norm(config.controller.desired_wrench[:3]))
+    assert at4.force == pytest.approx(4 * np.linalg.norm(config.controller.desired_wrench[:3]))
     assert at4.torque == pytest.approx(at4.force * lever)
     np.testing.assert_allclose(at4.deflection, 0.9 * np.array(config.sensor.range))
     period = config.interface.period
