@@ -333,7 +333,7 @@ def _loop(setup: AnswererSetup) -> dict[str, Any]:
     reading: SensorReading | None = None
     ended: str | None = None
     stop_at: float | None = None
-    lost = superseded = older = 0
+    lost = superseded = older = withheld = 0
     parent = setup.parent
     while True:
         got = endpoint.receive(side.parse, drive.robot_timeout)
@@ -412,7 +412,13 @@ def _loop(setup: AnswererSetup) -> dict[str, Any]:
             target = sampler.sample(t_exec)
             ref = reference.pose(t_exec)
             command = supervisor.step(now, target, ref, reading, segment_arrival)
-        endpoint.send(side.answer(packet, command))
+        # An answer that would reach the robot after its cycle is withheld: the robot has
+        # moved on to its next packet and would take this one for a stale IPOC.
+        due = None if robot_cycle is None else robot_cycle - 0.5 * drive.round_trip
+        if due is None or time.monotonic() - start - arrival <= due:
+            endpoint.send(side.answer(packet, command))
+        else:
+            withheld += 1
         latency = time.monotonic() - start - arrival
         rows.add(
             arrival,
@@ -444,6 +450,7 @@ def _loop(setup: AnswererSetup) -> dict[str, Any]:
         "rows": rows.arrays(),
         "lost": lost,
         "superseded": superseded,
+        "withheld": withheld,
         "older": older,
         "stale_segments": sampler.stale_segments,
         "violation": None if violation is None else violation.record(),

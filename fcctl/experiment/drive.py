@@ -645,6 +645,7 @@ def drive_timing(
         ),
         "packets_missed": report.get("lost", 0),
         "packets_superseded": superseded,
+        "answers_withheld": report.get("withheld", 0),
         "packets_older": report.get("older", 0),
         "packets_dropped": report.get("dropped", {}),
         "segments_stale": report.get("stale_segments", 0),

@@ -95,6 +95,32 @@ CASES = [
         ("robot-sim", "rsi", "--send-to", "127.0.0.1:9", "--bind", "127.0.0.1"),
         r"127\.0\.0\.1: --bind: expected HOST:PORT",
     ),
+    _cli("cli-drive-no-robot", ("drive",), r"--robot: give rsi://HOST:PORT or egm://HOST:PORT"),
+    _cli(
+        "cli-drive-unknown-scheme",
+        ("drive", "--robot", "kuka://127.0.0.1:49152"),
+        r"kuka://127\.0\.0\.1:49152: --robot: .*rsi://HOST:PORT or egm://HOST:PORT",
+    ),
+    _cli(
+        "cli-drive-no-port",
+        ("drive", "--robot", "rsi://127.0.0.1"),
+        r"--robot: .*rsi://HOST:PORT",
+    ),
+    _cli(
+        "cli-drive-unknown-sensor",
+        ("drive", "--robot", "rsi://127.0.0.1:49152", "--sensor", "ati://10.0.0.1"),
+        r"--sensor: .*ati-netft://IP\[:PORT\], virtual or replay:RUN_DIR/STAGE",
+    ),
+    _cli(
+        "cli-drive-unresolvable-host",
+        ("drive", "--robot", "rsi://no-such-host.invalid:49152"),
+        r"udp://no-such-host\.invalid:49152: cannot resolve the host",
+    ),
+    _cli(
+        "cli-drive-bad-stage",
+        ("drive", "--robot", "rsi://127.0.0.1:49152", "--stage", "4.9"),
+        r"--stage 4\.9",
+    ),
 ]
 
 #: case id -> why it is not handled yet (a strict xfail).
