@@ -129,6 +129,11 @@ class RsiAnswering:
     def newer(self, packet: RsiRobotPacket, than: RsiRobotPacket) -> bool:
         return packet.ipoc > than.ipoc
 
+    def late_count(self, packet: RsiRobotPacket, previous: int | None) -> int | None:
+        """The robot's own count of late answers: the packet's Delay, if the configuration
+        sends it."""
+        return packet.delay if packet.delay is not None else previous
+
     def start(self, packet: RsiRobotPacket, joints: np.ndarray, pose: pin.SE3) -> None:
         """The start position absolute corrections are relative to: where the robot is."""
         if self.cartesian:
@@ -167,6 +172,10 @@ class EgmAnswering:
         if packet.seqno is None or than.seqno is None:
             return True
         return 0 < (packet.seqno - than.seqno) % 2**32 < 2**31  # seqno wraps at 2³²
+
+    def late_count(self, packet: EgmRobotPacket, previous: int | None) -> int | None:
+        """EGM's robot reports no count of late answers."""
+        return None
 
     def start(self, packet: EgmRobotPacket, joints: np.ndarray, pose: pin.SE3) -> None:
         self.sequence = 0
@@ -334,6 +343,7 @@ def _loop(setup: AnswererSetup) -> dict[str, Any]:
     ended: str | None = None
     stop_at: float | None = None
     lost = superseded = older = withheld = 0
+    robot_late: int | None = None  # the late answers the robot says it counted (RSI's Delay)
     parent = setup.parent
     while True:
         got = endpoint.receive(side.parse, drive.robot_timeout)
@@ -370,6 +380,7 @@ def _loop(setup: AnswererSetup) -> dict[str, Any]:
                     gap = round((stamp - previous_stamp) * 1e-3 / robot_cycle) - 1
                     lost += max(gap, 0)  # the robot's cycles whose packets never arrived
                 previous, previous_stamp, previous_arrival = packet, stamp, arrival
+                robot_late = side.late_count(packet, robot_late)
                 newest = got
             got = endpoint.receive(side.parse, 0.0)
         if newest is None:
@@ -451,6 +462,7 @@ def _loop(setup: AnswererSetup) -> dict[str, Any]:
         "lost": lost,
         "superseded": superseded,
         "withheld": withheld,
+        "robot_late": robot_late,
         "older": older,
         "stale_segments": sampler.stale_segments,
         "violation": None if violation is None else violation.record(),

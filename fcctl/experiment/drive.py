@@ -23,7 +23,7 @@ import multiprocessing
 import shutil
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -161,7 +161,6 @@ class DriveResult:
     directory: Path
     summary: dict[str, Any]
     error: SimulationError | RunInterrupted | None = None
-    notes: list[str] = field(default_factory=list)
 
 
 def drive(
@@ -646,6 +645,8 @@ def drive_timing(
         "packets_missed": report.get("lost", 0),
         "packets_superseded": superseded,
         "answers_withheld": report.get("withheld", 0),
+        # RSI's Delay of the last packet: the late answers as the robot counted them.
+        "robot_counted_late": report.get("robot_late"),
         "packets_older": report.get("older", 0),
         "packets_dropped": report.get("dropped", {}),
         "segments_stale": report.get("stale_segments", 0),

@@ -48,6 +48,7 @@ def test_rsi_at_12_ms_holds_the_force_and_logs_the_measured_state(tmp_path: Path
     # every answer that came; none carried a stale IPOC.
     assert run.robot is not None
     assert "stale ipoc" not in run.robot["dropped"]
+    assert timing["robot_counted_late"] == run.robot["late"]  # RSI's Delay, as the robot counts
     assert timing["packets_answered"] + timing["packets_missed"] >= 3.0 / 0.012
     assert timing["packets_answered"] <= run.robot["cycles"]
     assert timing["controller_cycles"] == 300
@@ -73,6 +74,40 @@ def test_egm_at_4_ms_on_a_virtual_wall(tmp_path: Path) -> None:
     assert metrics["drive"]["robot_cycle_ms"] == 4.0
     assert metrics["contact_time_s"] is not None
     assert abs(held_force(run, "4.3") - DESIRED) < 0.05 * DESIRED
+
+
+def test_a_recorded_stage_replayed_as_the_sensor(tmp_path: Path) -> None:
+    """--sensor replay:RUN/STAGE: the controller reads what the sensor read in a simulated
+    stage, at its times, while robot-sim is the robot (its own sensor unused): the recorded
+    contact is detected when it was recorded."""
+    recorded = tmp_path / "recorded"
+    done = subprocess.run(
+        fcctl_command("simulate", "--stage", "4.3", "--out", str(recorded),
+                      "--set", "task.duration=2.5"),
+        capture_output=True, text=True, timeout=120, check=False,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    run = run_sil(tmp_path / "run", "rsi", 12, "4.3", 2.0, sensor=f"replay:{recorded}/4.3")
+    assert run.drive_code == 0, run.drive_stderr
+    metrics = run.stage("4.3")
+    assert metrics["contact_declared_s"] == pytest.approx(0.62, abs=0.015)
+
+
+def test_ctrl_c_ends_the_stage_as_interrupted_and_holds_the_robot(tmp_path: Path) -> None:
+    def interrupt(drive: subprocess.Popen[str], robot: subprocess.Popen[str]) -> None:
+        time.sleep(2.0)
+        drive.send_signal(signal.SIGINT)
+
+    run = run_sil(tmp_path / "run", "rsi", 12, "4.3", 4.0, during=interrupt)
+    assert run.drive_code == 1
+    assert "interrupted" in run.drive_stderr.splitlines()[-1].lower() or "SIGINT" in (
+        run.drive_stderr
+    )
+    assert run.summary is not None and run.summary["status"] == "interrupted"
+    assert (tmp_path / "run" / "4.3.interrupted").is_dir()
+    assert not (tmp_path / "run" / "4.3").exists()
+    record = read_stage(tmp_path / "run" / "4.3.interrupted")
+    assert record.command_state[-1] == 2  # ramped to a hold, then held until the robot ended
 
 
 def commanded_acceleration(run: SilRun, stage: str) -> np.ndarray:
