@@ -76,6 +76,26 @@ def test_egm_at_4_ms_on_a_virtual_wall(tmp_path: Path) -> None:
     assert abs(held_force(run, "4.3") - DESIRED) < 0.05 * DESIRED
 
 
+@pytest.mark.parametrize(
+    ("protocol", "cycle", "settings"),
+    [
+        ("rsi", 12, ["drive.rsi.correction=cartesian"]),
+        ("rsi", 12, ["drive.rsi.correction=cartesian", "drive.rsi.reference=incremental"]),
+        ("rsi", 4, ["drive.rsi.reference=incremental"]),
+        ("egm", 4, ["drive.egm.guidance=joints"]),
+    ],
+)
+def test_every_kind_of_correction_holds_the_force(
+    tmp_path: Path, protocol: str, cycle: int, settings: list[str]
+) -> None:
+    """RSI's Cartesian RKorr and its axis AK, each absolute or incremental, and EGM's joint
+    guidance, configured alike on both sides (the robot's configuration file and fcctl's)."""
+    run = run_sil(tmp_path / "run", protocol, cycle, "4.3", 3.0, overrides=settings)
+    assert run.drive_code == 0, run.drive_stderr
+    assert run.robot_code == 0, run.robot_stderr
+    assert abs(held_force(run, "4.3") - DESIRED) < 0.05 * DESIRED
+
+
 def test_a_recorded_stage_replayed_as_the_sensor(tmp_path: Path) -> None:
     """--sensor replay:RUN/STAGE: the controller reads what the sensor read in a simulated
     stage, at its times, while robot-sim is the robot (its own sensor unused): the recorded
