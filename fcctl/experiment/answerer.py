@@ -29,6 +29,7 @@ Times are on the drive's clock: seconds of `time.monotonic()` since the robot's 
 from __future__ import annotations
 
 import gc
+import math
 import os
 import signal
 import time
@@ -78,6 +79,12 @@ ROBOT_CYCLES_MS = {"rsi": (4.0, 12.0), "egm": (4.0, 8.0, 12.0, 16.0)}
 
 #: Packets reserved per second of the run, beyond the fastest cycle's (RSI at 4 ms: 250/s).
 _ROWS_PER_SECOND = 260
+
+
+def packet_capacity(config: ExperimentConfig) -> int:
+    """The packets a drive of `config` records at most: its task.duration and the hold at
+    its end (`drive.end_hold`), plus a second, at the fastest robot cycle with a reserve."""
+    return math.ceil((config.task.duration + config.drive.end_hold + 1.0) * _ROWS_PER_SECOND)
 
 
 def robot_layout(joints: int) -> dict[str, tuple[int, ...]]:
@@ -212,7 +219,7 @@ class AnswererSetup:
         robot, segment, sensor: the mailboxes' names (sensor: None unless netft);
         netft: the Net F/T port, read here; stop: set by the controller at its end;
         results: where the rows and counts go at the end (receiver: the other end, closed
-        here); duration: the controller's [s].
+        here).
     """
 
     config: ExperimentConfig
@@ -228,7 +235,6 @@ class AnswererSetup:
     stop: Event
     results: Connection
     receiver: Connection
-    duration: float
     parent: int = field(default_factory=os.getpid)  # made in the controller's process
 
 
@@ -307,7 +313,7 @@ def _loop(setup: AnswererSetup) -> dict[str, Any]:
     robot = Mailbox.attach(setup.robot, robot_layout(setup.joint_count))
     segments = Mailbox.attach(setup.segment, segment_layout(setup.knots, setup.joint_count))
     sensor_box = None if setup.sensor is None else Mailbox.attach(setup.sensor, reading_layout())
-    rows = Rows(int((setup.duration + drive.end_hold + 1.0) * _ROWS_PER_SECOND), setup.joint_count)
+    rows = Rows(packet_capacity(cfg), setup.joint_count)
     counts: Counter[str] = Counter()
     kin, reference = setup.kinematics, Reference(cfg)
     period = cfg.interface.period

@@ -18,7 +18,6 @@ from arrival to answer (/fcctl/drive/robot), per controller cycle its duration a
 
 from __future__ import annotations
 
-import math
 import multiprocessing
 import shutil
 import time
@@ -51,6 +50,7 @@ from fcctl.experiment.answerer import (
     VIOLATED,
     AnswererSetup,
     answer,
+    packet_capacity,
     reading_layout,
     reading_row,
     robot_layout,
@@ -329,7 +329,6 @@ def _run(
         stop=stop,
         results=sender,
         receiver=receiver,
-        duration=config.task.duration,
     )
     process = context.Process(target=answer, args=(setup,), name="fcctl-drive-answerer")
     process.start()
@@ -366,7 +365,7 @@ def _control(
     period = config.interface.period
     stage = config.controller.stage
     groups = (record_groups(config) & {"impedance"}) | {"drive"}
-    rows_max = math.ceil(config.task.duration / 0.004) + 64
+    rows_max = packet_capacity(config)  # the answering process's, row for row
     rec = StageRecord.allocate(stage, cell.joint_names, n_cycles, rows_max, groups)
     record_cycle = rec.cycle_recorder({"pose": pose7})
     readings = np.zeros((n_cycles, 6))

@@ -74,6 +74,10 @@ def test_egm_at_4_ms_on_a_virtual_wall(tmp_path: Path) -> None:
     assert metrics["drive"]["robot_cycle_ms"] == 4.0
     assert metrics["contact_time_s"] is not None
     assert abs(held_force(run, "4.3") - DESIRED) < 0.05 * DESIRED
+    # Every packet answered is in the log, those of the hold at the end included.
+    record = read_stage(run.directory / "4.3")
+    assert len(record.plant_time) == metrics["drive"]["packets_answered"]
+    assert record.plant_time[-1] > 3.0  # held after the controller's 3 s
 
 
 @pytest.mark.parametrize(
