@@ -223,6 +223,13 @@ class ForceController:
         """The estimate of a tracked object's motion, if any."""
         return self.moving.tracking if self.moving is not None else None
 
+    def measured_wrench(self, joint_positions: np.ndarray, reading: np.ndarray) -> np.ndarray:
+        """The wrench the robot exerts at the tcp, tcp frame [N, N m], from a sensor reading
+        at the measured joints, with the tare as it stands now: what a cycle would measure
+        (the wrench of a reading between two cycles, e.g. each robot packet of a drive)."""
+        R_w_s = self.kin.tcp_pose(joint_positions).rotation @ self.R_a_s
+        return np.asarray(self.deflection_to_wrench_tcp @ self.tare.deflection(reading, R_w_s))
+
     # -- the cycle -------------------------------------------------------------------------
     def cycle(
         self,

@@ -68,9 +68,50 @@ def execution_time(
     executed at arrival − round_trip/2 + robot_cycle, plus `robot_delay`: what the robot's
     own chain adds before the target reaches its servo (its interpolation and filters, from
     its documentation or measured). The same constant lead on every cycle shifts the sampled
-    path by exactly that lead.
+    path by exactly that lead. `fcctl drive` takes the send time from the packet's own time
+    stamp where it has one (`RobotClock`), not from its arrival, whose jitter the lead would
+    carry into the path.
     """
     return arrival - 0.5 * round_trip + robot_cycle + robot_delay
+
+
+class RobotClock:
+    """When the robot sent each packet, on the drive's clock, from the packet's own time stamp.
+
+    A robot's cycles are timed by its own clock (RSI's IPOC counts its interpolation
+    milliseconds, EGM's header its `tm`), and it executes each answer one cycle after it
+    sent the packet, by that clock. The packet's arrival adds the network's and the
+    receiving machine's delays, which vary from packet to packet: an execution time taken
+    from arrivals moves the sampled target by that jitter times the path's speed, a step
+    the robot follows with a jolt (a 60 kg tool on a compliant sensor rings with it). So the
+    execution time is taken from the robot's time stamp, mapped onto the drive's clock by
+    the offset of the least delayed packet so far: offset = min(arrival − round_trip/2 −
+    robot time). The minimum may grow by `DRIFT` per second of robot time, so that it follows
+    a robot clock that runs slower than the drive's; a packet delayed by jitter never moves
+    it.
+
+    Args:
+        round_trip: the network's round trip [s] (half of it is the packet's way here).
+    """
+
+    #: How fast the robot's clock may fall behind the drive's [s/s] (quartz clocks: tens of
+    #: ppm).
+    DRIFT = 1e-4
+
+    def __init__(self, round_trip: float) -> None:
+        self.half = 0.5 * round_trip
+        self.offset: float | None = None
+        self._last = 0.0
+
+    def sent(self, robot_time: float, arrival: float) -> float:
+        """When the packet stamped `robot_time` [s] was sent, on the drive's clock [s]."""
+        sample = arrival - self.half - robot_time
+        if self.offset is None:
+            self.offset = sample
+        else:
+            self.offset = min(self.offset + self.DRIFT * (robot_time - self._last), sample)
+        self._last = robot_time
+        return robot_time + self.offset
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,8 @@ from __future__ import annotations
 import errno
 import selectors
 import socket
+import struct
+import sys
 import time
 from collections import Counter
 from collections.abc import Callable
@@ -57,7 +59,9 @@ class Received(Generic[T]):
     Attributes:
         value: the decoded packet.
         sender: (host, port) it came from.
-        arrival_ns: `time.monotonic_ns()` right after the socket handed it over.
+        arrival_ns: when it arrived, on `time.monotonic_ns()`'s clock: the kernel's receive
+            stamp (Linux, SO_TIMESTAMPNS), so that the time it waited in the socket's queue
+            counts; elsewhere the instant the socket handed it over.
     """
 
     value: T
@@ -81,6 +85,38 @@ def resolve(host: str, port: int) -> tuple[socket.AddressFamily, Address]:
         ) from None
     family, _, _, _, sockaddr = infos[0]
     return family, (str(sockaddr[0]), int(sockaddr[1]))
+
+
+#: Linux's SO_TIMESTAMPNS (and its control message SCM_TIMESTAMPNS): the kernel stamps each
+#: datagram with its receive time, a struct timespec in CLOCK_REALTIME (Python's socket
+#: module does not name the option).
+_SO_TIMESTAMPNS = 35
+_TIMESPEC = struct.Struct("@qq")
+_STAMP_SPACE = socket.CMSG_SPACE(_TIMESPEC.size)
+
+
+def _ask_kernel_stamps(sock: socket.socket) -> bool:
+    """Ask the kernel to stamp each datagram's arrival; whether it will (Linux)."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
+    except OSError:
+        return False
+    return True
+
+
+def _kernel_arrival_ns(ancillary: list[tuple[int, int, bytes]]) -> int:
+    """The datagram's arrival on the monotonic clock [ns]: the kernel's receive stamp, moved
+    from the realtime clock by the two clocks' difference now, or else this instant (the
+    time it was read, which misses how long it waited in the socket's queue)."""
+    now_ns = time.monotonic_ns()
+    for level, kind, data in ancillary:
+        if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS and len(data) >= 16:
+            seconds, nanoseconds = _TIMESPEC.unpack_from(data)
+            stamp = seconds * 1_000_000_000 + nanoseconds - (time.time_ns() - now_ns)
+            return min(stamp, now_ns)  # a clock step (NTP) never puts an arrival in the future
+    return now_ns
 
 
 class UdpEndpoint:
@@ -133,6 +169,7 @@ class UdpEndpoint:
             )
             raise ConfigError.single(url_address(*address), f"the address {what}") from None
         sock.setblocking(False)
+        self._kernel_stamps = _ask_kernel_stamps(sock)
         self._socket = sock
         self._selector = selectors.DefaultSelector()
         self._selector.register(sock, selectors.EVENT_READ)
@@ -181,14 +218,16 @@ class UdpEndpoint:
         """One datagram; False if none is queued, True if one was read and dropped
         (oversized, or an error the socket reported)."""
         try:
-            size, _, flags, sender = self._socket.recvmsg_into([self._view])
+            size, ancillary, flags, sender = self._socket.recvmsg_into(
+                [self._view], _STAMP_SPACE if self._kernel_stamps else 0
+            )
         except (BlockingIOError, InterruptedError):
             return False
         except OSError:
             # An ICMP error of an earlier answer (port unreachable, ...) queued on the socket.
             self.dropped[SOCKET_ERROR] += 1
             return True
-        arrival_ns = time.monotonic_ns()
+        arrival_ns = _kernel_arrival_ns(ancillary)
         if size > self.max_packet_bytes or flags & socket.MSG_TRUNC:
             self.dropped[OVERSIZED] += 1
             return True

@@ -17,7 +17,8 @@ sequence lock, `fcctl.drivers.mailbox`) with the controller's process:
 
 Each packet: its arrival is stamped by the socket; the newest queued packet is taken (an
 older one is never answered: no stale IPOC); the segment's target at the time the robot will
-execute the answer (`execution_time`) is sampled (`SegmentSampler`), checked by the
+execute the answer (one robot cycle after the robot sent it, by the robot's own clock:
+`RobotClock`) is sampled (`SegmentSampler`), checked by the
 `Supervisor` against the programmed reference (`Reference`, the answerer's own) and the
 newest reading, and sent with the packet's own IPOC (RSI) or as EgmSensor (EGM). Its latency
 (arrival to send) is recorded per packet; the rows go back to the controller's process
@@ -50,7 +51,7 @@ from fcctl.drivers.mailbox import Mailbox
 from fcctl.drivers.netft_port import NetFtSensor
 from fcctl.drivers.realtime import realtime_priority
 from fcctl.drivers.rsi import RsiCodec, RsiRobotPacket
-from fcctl.drivers.sampler import JointKnots, SegmentSampler, execution_time
+from fcctl.drivers.sampler import JointKnots, RobotClock, SegmentSampler
 from fcctl.drivers.supervisor import (
     FOLLOWING,
     STOPPED,
@@ -250,6 +251,7 @@ class Rows:
         self.measured = np.zeros((count, joints))
         self.commanded = np.zeros((count, joints))
         self.deflection = np.zeros((count, 6))
+        self.read = np.zeros(count, dtype=bool)  # a reading had come (deflection is one)
 
     def add(
         self,
@@ -269,6 +271,7 @@ class Rows:
         self.measured[i], self.commanded[i] = measured, commanded
         if deflection is not None:
             self.deflection[i] = deflection
+            self.read[i] = True
         self.n = i + 1
 
     def arrays(self) -> dict[str, np.ndarray]:
@@ -281,6 +284,7 @@ class Rows:
             "measured": self.measured[:n],
             "commanded": self.commanded[:n],
             "deflection": self.deflection[:n],
+            "read": self.read[:n],
         }
 
 
@@ -330,6 +334,11 @@ def _loop(setup: AnswererSetup) -> dict[str, Any]:
     q0 = np.asarray(side.joints(first), dtype=float)
     side.start(first, q0, kin.tcp_pose(q0))
     sampler = SegmentSampler(q0, period)
+    clock = RobotClock(drive.round_trip)
+    stamp0 = side.stamp_ms(first)
+    if stamp0 is not None:
+        clock.sent(0.0, 0.0)  # the first packet: robot time 0 arrived at drive time 0
+    last_exec = 0.0
     load = SensorLoad.from_config(cfg)
     tared = False
     supervisor: Supervisor | None = None
@@ -422,7 +431,12 @@ def _loop(setup: AnswererSetup) -> dict[str, Any]:
             command = hold  # the cycle is not known yet: stay where the robot is
             t_exec = arrival
         else:
-            t_exec = execution_time(arrival, robot_cycle, drive.round_trip, drive.robot_delay)
+            if stamp0 is not None and (stamp := side.stamp_ms(packet)) is not None:
+                sent = clock.sent((stamp - stamp0) * 1e-3, arrival)  # by the robot's clock
+            else:
+                sent = arrival - 0.5 * drive.round_trip  # no stamp: by the arrival
+            t_exec = max(sent + robot_cycle + drive.robot_delay, last_exec)
+            last_exec = t_exec
             if (setup.stop.is_set() or os.getppid() != parent) and stop_at is None:
                 supervisor.end()
                 stop_at = now

@@ -9,11 +9,12 @@ which answers every robot packet from the newest of them through the safety supe
 
 The robot's measured state takes the place of the plant's in the record: the plant-rate rows
 are the robot's packets (their arrival time, measured joints, the forward kinematics of the
-controller's tcp, the sensor's reading) and the contact wrench is the one the sensor
-measures (tared), the only one a real cell knows. So the run directory, summary.json and the
-MCAP topics are those of `fcctl simulate`, plus the drive's timing: per packet the latency
-from arrival to answer (/fcctl/drive/robot), per controller cycle its duration and lateness
-(/fcctl/drive/controller), summarised in summary.json's `drive` block.
+controller's tcp, the sensor's newest reading) and the contact wrench is the one that reading
+measures, tared as the controller tares it: the only one a real cell knows. So the run
+directory, summary.json and the MCAP topics are those of `fcctl simulate`, plus the drive's
+timing: per packet the latency from arrival to answer (/fcctl/drive/robot), per controller
+cycle its duration and lateness (/fcctl/drive/controller), summarised in summary.json's
+`drive` block.
 """
 
 from __future__ import annotations
@@ -536,7 +537,7 @@ def _finish(
     n_p = 0
     if rows is not None:
         n_p = min(len(rows["arrival"]), len(rec.plant_time))
-        _robot_rows(rec, rows, n_p, cell, n_c)
+        _robot_rows(rec, rows, n_p, cell)
     rec.measured_deflection[:n_c] = poses_from_deflections(readings[:n_c])
     violation = report.get("violation")
     if error is None and report.get("error"):
@@ -579,9 +580,7 @@ def _finish(
     return outcome, metrics
 
 
-def _robot_rows(
-    rec: StageRecord, rows: dict[str, np.ndarray], n_p: int, cell: Cell, n_c: int
-) -> None:
+def _robot_rows(rec: StageRecord, rows: dict[str, np.ndarray], n_p: int, cell: Cell) -> None:
     """The plant-rate rows of a drive: the robot's packets."""
     t = rows["arrival"][:n_p]
     q = rows["measured"][:n_p]
@@ -594,11 +593,12 @@ def _robot_rows(
     for i in range(n_p):
         rec.tcp_pose[i] = pose7(kin.tcp_pose(q[i]))
     rec.deflection[:n_p] = rows["deflection"][:n_p]
-    # The contact wrench a real cell knows: the sensor's, tared, of the newest controller cycle
-    # (the wrench the robot exerts, measured_wrench_tcp, is the contact's on the tool negated).
-    if n_c:
-        held = np.clip(np.searchsorted(rec.controller_time[:n_c], t, side="right") - 1, 0, n_c - 1)
-        rec.contact_wrench_tcp[:n_p] = -rec.measured_wrench_tcp[held]
+    # The contact wrench a real cell knows: the sensor's reading at each packet, tared as the
+    # controller tares it (the wrench the robot exerts is the contact's on the tool negated);
+    # none before the first reading came.
+    readings, controller = rows["deflection"][:n_p], cell.controller
+    for row in np.flatnonzero(rows["read"][:n_p]).tolist():
+        rec.contact_wrench_tcp[row] = -controller.measured_wrench(q[row], readings[row])
     rec.answer_latency[:n_p] = rows["latency"][:n_p]
     rec.execution_time[:n_p] = rows["execution"][:n_p]
     rec.command_state[:n_p] = rows["state"][:n_p]

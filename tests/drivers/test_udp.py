@@ -7,6 +7,8 @@ returns by itself; nothing here measures time.
 from __future__ import annotations
 
 import socket
+import sys
+import time
 
 import pytest
 
@@ -138,3 +140,25 @@ def test_an_unresolvable_host_is_a_clear_error() -> None:
 def test_a_peer_of_the_other_family_is_refused() -> None:
     with pytest.raises(ConfigError, match="IPv4, the other IPv6"):
         UdpEndpoint("127.0.0.1", 0, max_packet_bytes=64, peer=("::1", 49152))
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="kernel stamps: Linux")
+@pytest.mark.parametrize("host", HOSTS)
+def test_the_arrival_is_when_the_kernel_received_the_packet_not_when_it_was_read(
+    host: str,
+) -> None:
+    """A packet that waits in the socket's queue (the reader busy elsewhere) keeps the time
+    it arrived: the kernel's stamp, on the monotonic clock. Its latency to an answer then
+    counts the wait. The 50 ms are a lower bound of the wait, whatever the machine's load."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with (
+        UdpEndpoint(host, 0, max_packet_bytes=64) as endpoint,
+        socket.socket(family, socket.SOCK_DGRAM) as sender,
+    ):
+        sent_ns = time.monotonic_ns()
+        sender.sendto(b"ok", endpoint.address)
+        time.sleep(0.05)  # the packet waits in the queue
+        got = endpoint.receive(accept_ok, WAIT)
+        read_ns = time.monotonic_ns()
+    assert got is not None
+    assert sent_ns - 2_000_000 <= got.arrival_ns <= read_ns - 45_000_000
