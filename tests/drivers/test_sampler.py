@@ -19,7 +19,14 @@ import pytest
 from fcctl.config import load_experiment
 from fcctl.config.models import ExperimentConfig
 from fcctl.drivers.mailbox import Mailbox
-from fcctl.drivers.sampler import JointKnots, KnotJoints, SegmentSampler, Target, execution_time
+from fcctl.drivers.sampler import (
+    JointKnots,
+    KnotJoints,
+    RobotClock,
+    SegmentSampler,
+    Target,
+    execution_time,
+)
 from fcctl.model.arm import ArmKinematics, MountGeometry, load_arm
 from fcctl.ports import Segment
 from fcctl.robot.inner_loop import InnerLoop, JointServo, payload_model
@@ -334,3 +341,31 @@ def test_the_knots_cross_a_mailbox_to_the_robot_cycles_side() -> None:
     for t in (0.041, 0.05, 0.063, 0.09):
         a, b = here.sample(t), there.sample(t)
         np.testing.assert_array_equal(a.joint_positions, b.joint_positions)
+
+
+def test_the_robot_clock_ignores_the_arrivals_jitter() -> None:
+    """Packets sent every 4 ms by the robot's clock, each arriving 0.2 ms later plus a jitter
+    of up to 7 ms (the receiving machine busy): the send times come out on the robot's grid,
+    the least delayed packet's offset, whatever the jitter (to within the drift the offset
+    may take on between two packets on time: 0.4 µs per 4 ms)."""
+    rng = np.random.default_rng(1)
+    clock = RobotClock(round_trip=0.0004)
+    robot_times = np.arange(3000) * 0.004
+    jitter = np.where(rng.random(3000) < 0.1, rng.uniform(0.0, 0.007, 3000), 0.0)
+    jitter[0] = 0.003  # even the first packet late
+    sent = [clock.sent(t, t + 0.0002 + j) for t, j in zip(robot_times, jitter, strict=True)]
+    settled = np.flatnonzero(jitter == 0.0)[0]  # from the first packet on time
+    error = np.abs(np.array(sent[settled:]) - robot_times[settled:])
+    assert error.max() < 1e-5  # against 7 ms of jitter
+    assert np.all(error[jitter[settled:] == 0.0] < 1e-12)  # on time: on the grid
+
+
+def test_the_robot_clock_follows_a_robot_clock_that_runs_slow() -> None:
+    """A robot clock 50 ppm slower than the drive's over an hour: the offset follows it
+    (within the 100 ppm the minimum may grow by between two packets at 4 ms: 0.4 µs) instead
+    of falling 180 ms behind."""
+    clock = RobotClock(round_trip=0.0)
+    robot_times = np.arange(0, 3600.0, 0.004)
+    arrivals = robot_times * (1.0 + 50e-6)
+    sent = np.array([clock.sent(t, a) for t, a in zip(robot_times, arrivals, strict=True)])
+    assert np.abs(sent - arrivals).max() < 1e-6
