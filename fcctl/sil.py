@@ -26,6 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from fcctl.config.safety import SafetyConfig
+
 #: The Net F/T calibration of the SIL runs (counts per N and per N m; any will do, both ends
 #: read it from the same config).
 CALIBRATION = (
@@ -35,6 +37,14 @@ CALIBRATION = (
 
 #: How much longer the robot runs than the drive's task.duration [s].
 ROBOT_EXTRA = 0.5
+
+#: Robot cycles of the sensor watchdog with robot-sim as the Net F/T. robot-sim streams one
+#: record per robot cycle (83 Hz at 12 ms), where a real Net F/T streams at up to 7 kHz: the
+#: default `safety.sensor_timeout` of 30 ms is 2.5 of its records at 12 ms, and one record
+#: delayed by a stalled robot simulation on a loaded machine (seen in CI: 38 ms) stops the
+#: drive. The SIL gives the watchdog at least this many records (48 ms at 12 ms; at 4 ms the
+#: default stands).
+SENSOR_RECORDS = 4
 
 Address = tuple[str, int]
 
@@ -121,7 +131,11 @@ def run_sil(
     """
     drive_port = free_udp_port()
     sensor_port = free_udp_port()
-    sets = [*CALIBRATION, *overrides]
+    watchdog = []
+    records = SENSOR_RECORDS * cycle_ms * 1e-3
+    if sensor == "netft" and records > SafetyConfig().sensor_timeout:
+        watchdog = [f"safety.sensor_timeout={records:g}"]
+    sets = [*CALIBRATION, *watchdog, *overrides]  # the caller's settings last: they win
     cfg = [] if config is None else [config]
     sensor_address: Address = ("127.0.0.1", sensor_port)
     sensor_at = sensor_via(sensor_address) if sensor_via is not None else sensor_address
