@@ -58,11 +58,11 @@ from fcctl.experiment.answerer import (
     row_reading,
     segment_layout,
 )
-from fcctl.experiment.metrics import json_ready, stage_flags, stage_metrics
 from fcctl.experiment.names import CONFIG, SUMMARY
 from fcctl.experiment.replay import ReplaySensor
 from fcctl.experiment.run_dir import (
-    object_normal,
+    RunResult,
+    judge_stage,
     prepare_directory,
     save_summary,
     stage_config,
@@ -72,6 +72,7 @@ from fcctl.experiment.run_dir import (
 )
 from fcctl.experiment.runner import InterfaceCounts, StageOutcome, check_decision
 from fcctl.experiment.virtual_sensor import VirtualSensor
+from fcctl.experiment.world import start_joints
 from fcctl.files import holding, write_atomic
 from fcctl.model.arm import ArmKinematics, MountGeometry, load_arm
 from fcctl.plant.multibody import sensor_stiffness
@@ -113,7 +114,8 @@ def build_cell(config: ExperimentConfig) -> Cell:
     """The controller, its robot model and the knots' IK, as `run_stage` builds them.
 
     Raises:
-        ConfigError: the URDF cannot be read, the start pose is out of reach.
+        ConfigError: the URDF cannot be read, the IK seed does not fit the arm, the start
+            pose is out of reach.
     """
     base = se3_from_config(config.robot.base_pose)
     arm, flange = load_arm(config.robot.urdf, config.robot.flange_frame, base)
@@ -126,13 +128,7 @@ def build_cell(config: ExperimentConfig) -> Cell:
         return ArmKinematics(arm, flange, T_f_a)
 
     kin = kinematics()
-    seed = np.array(config.robot.ik_seed) if config.robot.ik_seed is not None else pin.neutral(arm)
-    try:
-        q_start = kin.inverse(reference.pose(0.0), seed)
-    except ValueError as exc:
-        raise ConfigError.single(
-            config.robot.urdf, f"start pose unreachable: {exc}", path="task.goal_pose"
-        ) from None
+    q_start = start_joints(config, kin)
     controller = ForceController(config, kinematics(), reference, model)
     names = tuple(arm.names[i] for i in range(1, arm.njoints))
     knots = KnotJoints(kinematics(), q_start, config.interface.period)
@@ -155,15 +151,6 @@ def check_drivable(config: ExperimentConfig, protocol: str) -> None:
                                  path="safety.controller_timeout")  # fmt: skip
 
 
-@dataclass
-class DriveResult:
-    """What `drive` did: where, the summary it wrote, how it ended."""
-
-    directory: Path
-    summary: dict[str, Any]
-    error: SimulationError | RunInterrupted | None = None
-
-
 def drive(
     loaded: LoadedExperiment,
     out: Path,
@@ -174,7 +161,7 @@ def drive(
     should_stop: Callable[[], str | None] | None = None,
     overwrite: bool = False,
     say: Callable[[str], None] | None = None,
-) -> DriveResult:
+) -> RunResult:
     """Drive the robot at `robot` with stage `stage` of the experiment, into run directory
     `out` (summary.json, config.yaml, the stage's log, as `fcctl simulate` writes them).
 
@@ -227,14 +214,14 @@ def _drive(
     should_stop: Callable[[], str | None] | None,
     overwrite: bool,
     say: Callable[[str], None],
-) -> DriveResult:
+) -> RunResult:
     port = _open_sensor(config, sensor_url)
     netft = port if isinstance(port, NetFtSensor) else None
     try:
         created = prepare_directory(out, overwrite)
         summary = summary_head(loaded, [config.controller.stage])
         summary["drive"] = {"robot": robot.text, "sensor": sensor_url.text}
-        result = DriveResult(out, summary)
+        result = RunResult(out, summary)
         with holding(out):
             try:
                 write_atomic(out / CONFIG, resolved_yaml(config))
@@ -246,6 +233,7 @@ def _drive(
                     str(out), f"cannot write the run directory: {exc}", path="--out"
                 ) from None
             outcome, metrics = _run(config, cell, endpoint, robot, port, netft, should_stop, say)
+            result.outcomes[config.controller.stage] = outcome
             metrics["log"] = write_log(outcome, metrics, out, config)
             summary["stages"][config.controller.stage] = metrics
             summary["drive"].update(metrics.pop("drive_summary", {}))
@@ -372,7 +360,7 @@ def _control(
     readings = np.zeros((n_cycles, 6))
     controller_seconds = np.zeros(n_cycles)
     sensor = _ControllerSensor(port, sensor_box)
-    address = url_address(*process_address(robot_url))
+    address = url_address(robot_url.host, robot_url.port)
 
     # Wait for the robot's first packet (the answering process says when it came).
     deadline = time.monotonic() + config.drive.first_packet_timeout + 1.0
@@ -507,10 +495,6 @@ class _Timing:
     lateness: float
 
 
-def process_address(robot: RobotUrl) -> tuple[str, int]:
-    return robot.host, robot.port
-
-
 def _results(receiver: Any, process: Any) -> dict[str, Any]:
     """The answering process's report, or what is known without it."""
     if receiver.poll(RESULTS_TIMEOUT):
@@ -559,18 +543,12 @@ def _finish(
     outcome = StageOutcome(
         record, error, controller_seconds[:n_c], 0.0, 0, InterfaceCounts(sent=n_c), None
     )
-    with np.errstate(all="ignore"):
-        try:
-            metrics = stage_metrics(record, config, object_normal(config))
-        except Exception as exc:  # a record too short for a metric: the stage has its reason
-            metrics = {"status": record.status, "message": record.message}
-            metrics["metrics_error"] = str(exc)
-    metrics["drive"] = timing = drive_timing(config, rows, report, controller_seconds[:n_c],
-                                             rec.cycle_lateness[:n_c])  # fmt: skip
-    if violation is not None:
-        metrics["violation"] = violation
-    metrics, _ = json_ready(metrics)
-    metrics["flags"] = stage_flags(metrics, config) if error is None else {}
+    timing = drive_timing(config, rows, report, controller_seconds[:n_c], rec.cycle_lateness[:n_c])
+
+    def drive_metrics(outcome: StageOutcome, config: ExperimentConfig) -> dict[str, Any]:
+        return {"drive": timing} if violation is None else {"drive": timing, "violation": violation}
+
+    metrics = judge_stage(outcome, config, drive_metrics)
     metrics["drive_summary"] = {
         "realtime": report.get("realtime") is None,
         "realtime_refused": report.get("realtime"),

@@ -72,29 +72,47 @@ def measure_stage(
     on_progress: ProgressCallback | None = None,
     observer: StageObserver | None = None,
 ) -> tuple[StageOutcome, dict[str, Any]]:
-    """Run one stage (the config's controller.stage) and compute its metrics; no files.
-
-    The metrics are JSON-ready: a value that is not finite is None, and fails a stage that
-    had completed (its state overflowed somewhere the loop's checks do not look), as running
-    out of memory or a fault while computing them does. numpy's floating-point warnings are
-    silenced: what is not finite is found and reported as the stage's failure instead.
-    """
+    """Run one stage (the config's controller.stage) and compute its metrics (`judge_stage`);
+    no files."""
     with np.errstate(all="ignore"):
         outcome = run_stage(
             config, should_stop=should_stop, on_progress=on_progress, observer=observer
         )
-        record = outcome.record
+    return outcome, judge_stage(outcome, config, _simulation_metrics)
+
+
+def _simulation_metrics(outcome: StageOutcome, config: ExperimentConfig) -> dict[str, Any]:
+    """What a simulated stage adds to its record's metrics: its timing and interface."""
+    return {
+        "timing": {
+            "wall_s": outcome.wall_seconds,
+            "controller_cycle_median_us": (  # not np.median: it imports numpy.ma (7 ms)
+                1e6 * float(statistics.median(outcome.controller_seconds))
+                if len(outcome.controller_seconds)
+                else None
+            ),
+        },
+        **outcome_metrics(outcome, config),
+    }
+
+
+def judge_stage(
+    outcome: StageOutcome,
+    config: ExperimentConfig,
+    extra: Callable[[StageOutcome, ExperimentConfig], dict[str, Any]],
+) -> dict[str, Any]:
+    """A finished stage's metrics, those of its record and `extra`'s, JSON-ready, with flags.
+
+    A value that is not finite is None, and fails a stage that had completed (its state
+    overflowed somewhere the loop's checks do not look), as running out of memory or a fault
+    while computing them does. numpy's floating-point warnings are silenced: what is not
+    finite is found and reported as the stage's failure instead.
+    """
+    record = outcome.record
+    with np.errstate(all="ignore"):
         try:
             metrics = stage_metrics(record, config, object_normal(config))
-            metrics["timing"] = {
-                "wall_s": outcome.wall_seconds,
-                "controller_cycle_median_us": (  # not np.median: it imports numpy.ma (7 ms)
-                    1e6 * float(statistics.median(outcome.controller_seconds))
-                    if len(outcome.controller_seconds)
-                    else None
-                ),
-            }
-            metrics.update(outcome_metrics(outcome, config))
+            metrics.update(extra(outcome, config))
         except Exception as exc:  # MemoryError included: the record stands, its numbers not
             metrics = {"status": record.status, "message": record.message}
             metrics["simulated_time_s"] = end = simulated_time(record, config)
@@ -104,7 +122,7 @@ def measure_stage(
         what = f"not finite: {', '.join(non_finite)}"
         fail_stage(outcome, metrics, "metrics", what, metrics["simulated_time_s"])
     metrics["flags"] = stage_flags(metrics, config)
-    return outcome, metrics
+    return metrics
 
 
 def _reason(exc: BaseException) -> str:

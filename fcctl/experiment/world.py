@@ -126,6 +126,29 @@ class SimulatedObjectSensor:
         return self.tracker.read(self.clock.time, self.positions[: i + 1], self.origin)
 
 
+def start_joints(config: ExperimentConfig, kinematics: ArmKinematics) -> np.ndarray:
+    """The joints of the programmed path's start (its reference pose at t = 0), by the
+    robot's inverse kinematics from `robot.ik_seed` (default: the arm's neutral joints).
+
+    Raises:
+        ConfigError: the seed has the wrong length, or the start pose is out of reach.
+    """
+    arm = kinematics.model
+    seed = np.array(config.robot.ik_seed) if config.robot.ik_seed is not None else pin.neutral(arm)
+    if len(seed) != arm.nq:
+        raise ConfigError.single(
+            config.robot.urdf,
+            f"robot.ik_seed has {len(seed)} values, the arm has {arm.nq} joints",
+            path="robot.ik_seed",
+        )
+    try:
+        return np.asarray(kinematics.inverse(Reference(config).pose(0.0), seed))
+    except ValueError as exc:
+        raise ConfigError.single(
+            config.robot.urdf, f"start pose unreachable: {exc}", path="task.goal_pose"
+        ) from None
+
+
 class SimulatedWorld:
     """Everything of one stage that is not the controller, built from a resolved config."""
 
@@ -155,21 +178,7 @@ class SimulatedWorld:
             config, self.sensor_stiffness, self.mount
         )
         robot_kin = ArmKinematics(arm, flange_id, self.controller_model.mount.T_f_a)
-        seed = (
-            np.array(config.robot.ik_seed) if config.robot.ik_seed is not None else pin.neutral(arm)
-        )
-        if len(seed) != arm.nq:
-            raise ConfigError.single(
-                config.robot.urdf,
-                f"robot.ik_seed has {len(seed)} values, the arm has {arm.nq} joints",
-                path="robot.ik_seed",
-            )
-        try:  # the robot stands at the programmed path's start
-            self.q0 = robot_kin.inverse(Reference(config).pose(0.0), seed)
-        except ValueError as exc:
-            raise ConfigError.single(
-                config.robot.urdf, f"start pose unreachable: {exc}", path="task.goal_pose"
-            ) from None
+        self.q0 = start_joints(config, robot_kin)  # the robot stands at the path's start
         T_w_goal = se3_from_config(config.task.goal_pose)
         self.T_w_o = T_w_goal * se3_from_config(config.contact.object.offset)
         self.plant = Plant(config, arm, flange_id, self.mount, self.T_w_o)
