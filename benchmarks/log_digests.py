@@ -15,9 +15,10 @@ carry everything the simulation produced.
 With ``--content`` an MCAP file's line digests what it holds instead of its bytes, as the
 `mcap` package's reader (not fcctl's) hands it out: every schema, every channel with its
 metadata, every message's channel, log time, publish time and payload, and the file's
-metadata records. Two logs with the same content but another container layout (chunk size,
-compression, index) then have the same line: that is the check for a change of how logs are
-written that must not change what they say.
+metadata records, the messages in log-time order (equal times in the order the file holds
+them). Two logs with the same content but another container layout (chunk size,
+compression, index, the order of the records inside a chunk) then have the same line: that is
+the check for a change of how logs are written that must not change what they say.
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ def content_digest(path: Path) -> str:
     digest = hashlib.sha256()
     with path.open("rb") as stream:
         reader = make_reader(stream)
-        for schema, channel, message in reader.iter_messages(log_time_order=False):
+        for schema, channel, message in reader.iter_messages(log_time_order=True):
             assert schema is not None
             for part in (
                 channel.topic,

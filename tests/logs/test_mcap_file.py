@@ -84,8 +84,9 @@ def rosbags_bag(
 
 
 def content(path: Path) -> list[Any]:
-    """What the `mcap` package's reader hands out of a file, in file order (as
-    benchmarks/log_digests.py --content digests it)."""
+    """What the `mcap` package's reader hands out of a file, in log-time order (as
+    benchmarks/log_digests.py --content digests it: independent of the order of the records
+    in a chunk, which the spec leaves free)."""
     with path.open("rb") as stream:
         reader = make_reader(stream)
         held: list[Any] = [
@@ -100,7 +101,7 @@ def content(path: Path) -> list[Any]:
                 message.publish_time,
                 message.data,
             )
-            for schema, channel, message in reader.iter_messages(log_time_order=False)
+            for schema, channel, message in reader.iter_messages(log_time_order=True)
         ]
         held += [(m.name, sorted(m.metadata.items())) for m in reader.iter_metadata()]
     return held
