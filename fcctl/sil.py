@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from fcctl.config.interface import InterfaceConfig
 from fcctl.config.safety import SafetyConfig
 
 #: The Net F/T calibration of the SIL runs (counts per N and per N m; any will do, both ends
@@ -43,7 +44,10 @@ ROBOT_EXTRA = 0.5
 #: default `safety.sensor_timeout` of 30 ms is 2.5 of its records at 12 ms, and one record
 #: delayed by a stalled robot simulation on a loaded machine (seen in CI: 38 ms) stops the
 #: drive. The SIL gives the watchdog at least this many records (48 ms at 12 ms; at 4 ms the
-#: default stands).
+#: default stands). A virtual or replayed sensor is read by the controller, once a controller
+#: cycle (T0, 10 ms by default), and its readings reach the answering process with the
+#: segments: the default is three of them, and one controller cycle stalled by about 25 ms
+#: (seen once in a full test run) stops the drive. The SIL gives those the same four (40 ms).
 SENSOR_RECORDS = 4
 
 Address = tuple[str, int]
@@ -125,15 +129,16 @@ def run_sil(
     experiment) with `stage` for `duration` s against `fcctl robot-sim PROTOCOL --cycle`.
 
     Args:
-        sensor: "netft" (robot-sim serves its sensor as a Net F/T) or "virtual".
+        sensor: "netft" (robot-sim serves its sensor as a Net F/T), "virtual" or "replay:…".
         overrides: --set values of both; robot_overrides: of robot-sim only.
         during: called with (drive, robot) processes once both run (a fault to inject).
     """
     drive_port = free_udp_port()
     sensor_port = free_udp_port()
     watchdog = []
-    records = SENSOR_RECORDS * cycle_ms * 1e-3
-    if sensor == "netft" and records > SafetyConfig().sensor_timeout:
+    period = cycle_ms * 1e-3 if sensor == "netft" else InterfaceConfig().period
+    records = SENSOR_RECORDS * period
+    if records > SafetyConfig().sensor_timeout:
         watchdog = [f"safety.sensor_timeout={records:g}"]
     sets = [*CALIBRATION, *watchdog, *overrides]  # the caller's settings last: they win
     cfg = [] if config is None else [config]
