@@ -13,7 +13,11 @@ of 5 runs (after one untimed warm-up), in this process:
 - size: the stage's MCAP file against the naive path's (uncompressed chunks);
 - reading: `read_stage` (bulk MCAP reading, bulk decoding) against deserializing every message
   with rosbags' AnyReader, their ratio, and `read_stage`'s rosbags fallback (rosbags' Reader
-  handing out the raw messages, then the same bulk decoding).
+  handing out the raw messages, then the same bulk decoding);
+- the size of every stage of the shipped experiment (none, 4.2, 4.3, 4.4, each simulated once)
+  against the limit of 4·10⁶ bytes, what of it is message indexes, and the same stage in the
+  previous layout (chunks interleaved by time, zstd level 1), with the MCAP part of the write
+  (`write_bag`) in both layouts.
 
 Run: ``python benchmarks/bench_logs.py``.
 """
@@ -23,7 +27,8 @@ from __future__ import annotations
 import statistics
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 from unittest import mock
@@ -38,7 +43,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from fcctl.config import load_experiment
 from fcctl.experiment.runner import run_stage
 from fcctl.experiment.scene import stage_scene
-from fcctl.logs import CONTROLLER_STATE, TOPICS, read_stage, typestore, write_stage
+from fcctl.logs import CONTROLLER_STATE, TOPICS, mcap_file, read_stage, typestore, write_stage
 from fcctl.logs import reader as reader_module
 from fcctl.logs.scene import Scene
 from fcctl.logs.writer import custom_data, definition, encode_stage, write_bag
@@ -206,6 +211,53 @@ def write_mcap_package(encoded: list[Any], path: Path) -> None:
         writer.finish()
 
 
+@contextmanager
+def previous_layout() -> Iterator[None]:
+    """The writer as it was before a chunk held its records channel by channel: the chunks
+    in time order throughout, zstd level 1 with its own match length."""
+    with (
+        mock.patch.object(mcap_file, "grouped", lambda ids, bounds: np.arange(len(ids))),
+        mock.patch.object(mcap_file, "ZSTD_LEVEL", 1),
+        mock.patch.object(mcap_file, "ZSTD_MIN_MATCH", 0),  # 0: the level's own
+        mock.patch.object(mcap_file, "ZSTD_HASH_LOG", 0),
+        mock.patch.object(mcap_file, "ZSTD_SEARCH_LOG", 0),
+    ):
+        yield
+
+
+def stage_sizes(root: Path) -> None:
+    """Bytes of each stage of the shipped experiment, now and in the previous layout."""
+    limit = 4_000_000
+    print(f"size of each stage of the shipped experiment (limit {limit:,} bytes):")
+    largest = 0
+    for stage in ("none", "4.2", "4.3", "4.4"):
+        config = load_experiment(None, [f"controller.stage={stage}"]).config
+        record = run_stage(config).record
+        scene = stage_scene(config, record)
+        encoded = encode_stage(record, 1, scene)
+        custom = custom_data(record.stage, record.status, record.message, 1, record.joint_names)
+        messages = sum(len(e.stamps_ns) for e in encoded)
+        directory = root / f"sizes-{stage}"
+        for layout in ("now", "then"):
+            (directory / layout).mkdir(parents=True)
+
+        def write(d: Path, encoded: list[Any] = encoded, custom: dict[str, str] = custom) -> None:
+            write_bag(d / "s", encoded, custom)
+
+        now = median_seconds(write, directory / "now")
+        with previous_layout():
+            then = median_seconds(write, directory / "then")
+        size = (directory / "now" / "run0" / "s" / "s.mcap").stat().st_size
+        before = (directory / "then" / "run0" / "s" / "s.mcap").stat().st_size
+        largest = max(largest, size)
+        print(
+            f"  {stage:>4}: {size:,} bytes ({'within' if size <= limit else 'OVER'} the limit; "
+            f"message indexes {16 * messages:,}); previous layout {before:,} bytes "
+            f"({size / before:.3f} of it); write_bag {now:.4f} s, previous {then:.4f} s"
+        )
+    print(f"  largest {largest:,} bytes, {limit - largest:,} under the limit")
+
+
 def median_seconds(action: Callable[[Path], object], root: Path, *, fresh: bool = True) -> float:
     """Median wall time [s] of REPEATS calls of `action`, after a warm-up; on fresh targets
     (new directories under `root`) unless `fresh` is False (the same `root` each time)."""
@@ -277,6 +329,8 @@ def main() -> None:
     print(f"naive read:   {naive_read:.4f} s (rosbags AnyReader, deserialize per message)")
     print(f"ratio naive read / read_stage: {naive_read / read:.1f}")
     print(f"read_stage through rosbags' Reader (its fallback path): {fallback:.4f} s")
+    with tempfile.TemporaryDirectory() as tmp:
+        stage_sizes(Path(tmp))
 
 
 if __name__ == "__main__":

@@ -31,8 +31,9 @@ BUDGET_VARIABLE = "FCCTL_MEMORY_BUDGET"
 DEFAULT_BUDGET = 2 << 30
 #: Memory a stage needs at its end, in records: the record itself and the log messages
 #: encoded from it (`fcctl.logs.writer` holds every topic's messages before writing them).
-#: Measured 3.4-5.7 for the shipped experiments (the growth from a 2 s to a 6 s stage, by
-#: tracemalloc; tests/config/test_record.py measures two of them).
+#: Measured 3.3-4.8 for the two shipped experiments tests/config/test_record.py runs (the
+#: growth from a 6 s to a 12 s stage, by tracemalloc; 3.4-5.7 over all of them from 2 s to
+#: 6 s before the writer compressed chunks on several threads).
 WRITE_FACTOR = 6.0
 
 _UNITS = {"": 1, "k": 1 << 10, "m": 1 << 20, "g": 1 << 30, "t": 1 << 40}

@@ -4,9 +4,23 @@ fcctl's messages come encoded in bulk (`fcctl.logs.cdr`), a topic's messages bac
 one buffer. Handing them to an MCAP writer one by one costs more than encoding them (rosbags'
 `Writer`: 0.19 s for the 43 202 messages of a 12 s stage; the `mcap` package's `Writer` with
 zstd: 0.18 s), so `write_mcap` builds the file itself: the global log-time order of all
-messages first, then each channel's Message records (31 bytes of header before the payload)
-as one array of rows, scattered to their places in one buffer; the chunks, of about
-`CHUNK_SIZE` uncompressed bytes, are slices of it, each compressed with zstd.
+messages first, cut into chunks of about `CHUNK_SIZE` uncompressed bytes, so that every chunk
+is a slice of time; inside a chunk, channel after channel, each channel's records together in
+time order; each channel's Message records (31 bytes of header before the payload) as one
+array of rows, scattered to their places in one buffer; the chunks are slices of it, each
+compressed with zstd, on a thread per core (zstd lets go of the GIL).
+
+Why a chunk holds its records channel by channel: the spec leaves the order of the records
+in a chunk free (readers order the messages by their log times, through the message indexes
+or by sorting a chunk's records), and zstd finds much more of the repetition of one channel's
+records (one layout, the same header and constants, row after row) when they follow each
+other than when all channels are interleaved by time. Measured on stage ``none`` of the
+shipped experiment (12 s, 43 202 messages): at zstd level 9 the chunks grouped this way are
+1.4 % smaller than interleaved by time, and level 9 is 2.8 % smaller than level 1. Either
+alone leaves the stage over 4·10⁶ bytes (4.02·10⁶ at level 9 interleaved, 4.12·10⁶ at level 1
+grouped); both together keep every stage of it under (`benchmarks/bench_logs.py` prints the
+four). The message indexes, 16 bytes a message and uncompressed by the spec, are 0.69 MB of
+a stage, whatever the layout.
 
 The layout is the one rosbags' MCAP writer gives a rosbag2 bag (profile ``ros2``, ``cdr``
 channels, ``ros2msg`` schemas, schema ids in the order of first use, channel ids 1 … n in topic
@@ -27,10 +41,13 @@ a `LogError` that names it.
 
 from __future__ import annotations
 
+import os
 import struct
 import sys
 import zlib
-from collections.abc import Collection, Mapping, Sequence
+from collections import deque
+from collections.abc import Collection, Iterator, Mapping, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from itertools import pairwise
 from pathlib import Path
@@ -59,9 +76,16 @@ SCHEMA_ENCODING, MESSAGE_ENCODING = "ros2msg", "cdr"
 #: (rosbags' MCAP writer does the same; `fcctl.logs.recovery` reads whole chunks back).
 CHUNK_SIZE = 2**20
 
-#: zstd level of the chunks: level 1 compresses a stage's chunks to within 0.1 % of the
-#: default level 3 in half the time.
-ZSTD_LEVEL = 1
+#: zstd settings of the chunks: level 9 (its lazy2 search), matches of at least 6 bytes, a hash
+#: table of 2¹⁹ entries and one search attempt (2¹) instead of level 9's 2⁵. Measured with zstd
+#: 1.6.0 on the chunks of the stages none and 4.2 (channel by channel), against these settings:
+#: level 1 gives 4.6–5.3 % more bytes, level 3 2.6–2.9 %, level 6 0.2–0.6 % (in as much time),
+#: level 9 as it comes within 0.3 % in 1.4 times the time, level 12 in 2.2–2.6 times; a smaller
+#: hash table loses 0.3 % (2¹⁸) to 4 % (2¹⁶), a larger one gains nothing.
+ZSTD_LEVEL = 9
+ZSTD_MIN_MATCH = 6
+ZSTD_HASH_LOG = 19
+ZSTD_SEARCH_LOG = 1
 
 #: Opcode, record length, channel id, sequence, log time, publish time: a Message record's
 #: bytes before its payload.
@@ -154,6 +178,29 @@ def _place_records(
         ]
 
 
+def chunk_bounds(ends: np.ndarray) -> np.ndarray:
+    """Where the chunks begin and end: `ends` are the records' ends in the buffer, in time
+    order; a chunk ends with the record that takes it beyond `CHUNK_SIZE` bytes from its
+    start. Returns the indices of the chunks' first records and, last, the record count (one
+    empty chunk for no records: the schemas and channels still get theirs)."""
+    bounds, first, start = [0], 0, 0
+    while first < len(ends):
+        first = min(len(ends), int(np.searchsorted(ends, start + CHUNK_SIZE, side="right")) + 1)
+        start = int(ends[first - 1])
+        bounds.append(first)
+    return np.array(bounds if len(bounds) > 1 else [0, 0], dtype=np.int64)
+
+
+def grouped(ids: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+    """The order that puts each chunk's records channel by channel, in channel id order, each
+    channel's in the order it had (a stable sort per chunk): `ids` are the records' channels in
+    time order, `bounds` the chunks' (`chunk_bounds`)."""
+    order = np.empty(len(ids), dtype=np.intp)
+    for first, last in pairwise(bounds.tolist()):
+        order[first:last] = first + np.argsort(ids[first:last], kind="stable")
+    return order
+
+
 def time_order(stamps: np.ndarray) -> np.ndarray:
     """The order of a log's messages: `stamps` are the channels' log times one channel after
     the other (each channel's in time order); the indices sort them by time, equal times in
@@ -168,7 +215,8 @@ def write_mcap(
     library: str,
 ) -> None:
     """Write the MCAP file `path` (which must not exist) with these channels, in this order,
-    and Metadata records; messages in global log-time order, equal times in channel order.
+    and Metadata records; the messages sorted by log time (equal times in channel order) and cut
+    into chunks, each chunk's records channel by channel.
 
     Raises:
         OSError: the file exists or cannot be written.
@@ -198,14 +246,16 @@ def write_mcap(
         )
     prefix = b"".join(schemas) + b"".join(channel_records)  # at the start of the first chunk
 
-    # The global order, then every record written at its place in one buffer (the prefix
-    # first): the chunks are slices of it.
+    # The global order cut into chunks, each chunk's records channel by channel, then every
+    # record written at its place in one buffer (the prefix first): the chunks are slices of it.
     stamps = np.concatenate([c.stamps_ns for c in channels]).astype(np.int64)
     ids = np.concatenate(
         [np.full(len(c.stamps_ns), i, dtype=np.uint16) for i, c in enumerate(channels, 1)]
     )
     sizes = np.concatenate([np.diff(c.offsets) + _HEADER_SIZE for c in channels]).astype(int)
     order = time_order(stamps)
+    chunks = chunk_bounds(len(prefix) + np.cumsum(sizes[order]))
+    order = order[grouped(ids[order], chunks)]
     stamps, ids, sizes = stamps[order], ids[order], sizes[order]
     ends = len(prefix) + np.cumsum(sizes)
     placed = np.empty(len(order), dtype=np.int64)
@@ -217,7 +267,7 @@ def write_mcap(
         count = len(channel.stamps_ns)
         _place_records(buffer, placed[base : base + count], channel_id, channel)
         base += count
-    messages = (buffer.data, stamps, ids, sizes, ends)
+    messages = (buffer.data, stamps, ids, sizes, ends, chunks)
 
     with open(path, "xb") as stream:
         _write_file(stream, channels, schemas, channel_records, prefix, metadata, library, messages)
@@ -231,65 +281,34 @@ def _write_file(
     prefix: bytes,
     metadata: Sequence[tuple[str, Mapping[str, str]]],
     library: str,
-    messages: tuple[memoryview, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    messages: tuple[memoryview, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
 ) -> None:
     """The file of `write_mcap`, written to `stream` chunk by chunk as they are made, so that
     a process killed meanwhile leaves its whole chunks (`fcctl.logs.recovery`). `messages`:
-    every Message record placed in one buffer (after `prefix`), and per message in file
-    order its log time, channel id, record size and record end in the buffer."""
-    view, stamps, ids, sizes, ends = messages
+    every Message record placed in one buffer (after `prefix`), per message in file order its
+    log time, channel id, record size and record end in the buffer, and the chunks' bounds
+    (`chunk_bounds`)."""
+    view, stamps, ids, sizes, ends, bounds = messages
     n = len(stamps)
     out = _Output(stream)
     out.write(MAGIC)
     out.write(_record(HEADER, _string("ros2") + _string(library)))
     chunk_indexes: list[bytes] = []
-    first, start = 0, 0
-    while first < n or not chunk_indexes:
-        # The chunk ends with the record that takes it beyond CHUNK_SIZE.
-        last = min(n, int(np.searchsorted(ends, start + CHUNK_SIZE, side="right")) + 1)
-        stop = int(ends[last - 1]) if last > first else len(prefix)
-        raw = view[start:stop]
+    spans = []  # per chunk: its first and last record, and its bytes in the buffer
+    for first, last in pairwise(bounds.tolist()):
+        start = int(ends[first] - sizes[first]) if first else 0
+        spans.append((first, last, start, int(ends[last - 1]) if last > first else len(prefix)))
+    packed = _compressed([view[start:stop] for _, _, start, stop in spans])
+    for (first, last, start, stop), compressed in zip(spans, packed, strict=True):
         where = ends[first:last] - sizes[first:last] - start
-        chunk_stamps, chunk_ids = stamps[first:last], ids[first:last]
-        begin, end = (int(chunk_stamps[0]), int(chunk_stamps[-1])) if last > first else (0, 0)
-        compressed = zstd.compress(raw, level=ZSTD_LEVEL)
-        chunk = _record(
-            CHUNK,
-            struct.pack("<QQQI", begin, end, len(raw), zlib.crc32(raw))
-            + _string("zstd")
-            + struct.pack("<Q", len(compressed))
-            + compressed,
-        )
         position = out.position
-        indexes, index_offsets = [], []
-        index_position = position + len(chunk)
-        for channel_id in np.flatnonzero(np.bincount(chunk_ids)).tolist():  # (no np.unique:
-            # it imports numpy.ma, which `fcctl simulate` does without)
-            mine = chunk_ids == channel_id
-            pairs = np.empty((int(mine.sum()), 2), dtype="<u8")
-            pairs[:, 0], pairs[:, 1] = chunk_stamps[mine], where[mine]
-            entries = pairs.tobytes()
-            index = _record(MESSAGE_INDEX, struct.pack("<HI", channel_id, len(entries)) + entries)
-            index_offsets.append(struct.pack("<HQ", channel_id, index_position))
-            index_position += len(index)
-            indexes.append(index)
-        index_length = index_position - position - len(chunk)
-        offsets = b"".join(index_offsets)
-        chunk_indexes.append(
-            _record(
-                CHUNK_INDEX,
-                struct.pack("<QQQQ", begin, end, position, len(chunk))
-                + _u32(len(offsets))
-                + offsets
-                + struct.pack("<Q", index_length)
-                + _string("zstd")
-                + struct.pack("<QQ", len(compressed), len(raw)),
-            )
+        chunk, indexes, chunk_index = _chunk_records(
+            view[start:stop], compressed, stamps[first:last], ids[first:last], where, position
         )
+        chunk_indexes.append(chunk_index)
         out.write(chunk)
         for index in indexes:
             out.write(index)
-        first, start = last, stop
 
     metadata_indexes = []
     for name, items in metadata:
@@ -314,7 +333,7 @@ def _write_file(
             len(metadata),
             len(chunk_indexes),
         )
-        + struct.pack("<QQ", int(stamps[0]) if n else _NONE, int(stamps[-1]) if n else 0)
+        + struct.pack("<QQ", int(stamps.min()) if n else _NONE, int(stamps.max()) if n else 0)
         + _u32(len(per_channel))
         + per_channel,
     )
@@ -341,6 +360,84 @@ def _write_file(
     summary_crc = zlib.crc32(footer, zlib.crc32(summary_bytes))
     for part in (summary_bytes, footer, _u32(summary_crc), MAGIC):
         out.write(part)
+
+
+def _threads(chunks: int) -> int:
+    """Threads that compress the chunks: one per core the process may run on, at most one a
+    chunk."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return max(1, min(chunks, cores or 1))
+
+
+def _compressed(raws: Sequence[memoryview]) -> Iterator[bytes]:
+    """The chunks `raws` compressed, in order, each as soon as it and those before it are
+    done: `_threads` of them compressing at a time, and no more than that many waiting to be
+    written (a stage's compressed chunks are not all held at once)."""
+    threads = _threads(len(raws))
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        pending: deque[Future[bytes]] = deque()
+        for raw in raws:
+            pending.append(pool.submit(_compress, raw))
+            if len(pending) > threads:
+                yield pending.popleft().result()
+        while pending:
+            yield pending.popleft().result()
+
+
+def _compress(raw: memoryview) -> bytes:
+    return zstd.compress(
+        raw,
+        options={
+            zstd.CompressionParameter.compression_level: ZSTD_LEVEL,
+            zstd.CompressionParameter.min_match: ZSTD_MIN_MATCH,
+            zstd.CompressionParameter.hash_log: ZSTD_HASH_LOG,
+            zstd.CompressionParameter.search_log: ZSTD_SEARCH_LOG,
+        },
+    )
+
+
+def _chunk_records(
+    raw: memoryview,
+    compressed: bytes,
+    stamps: np.ndarray,
+    ids: np.ndarray,
+    where: np.ndarray,
+    position: int,
+) -> tuple[bytes, list[bytes], bytes]:
+    """The Chunk record of `raw` (its records: log times `stamps`, channel ids `ids`, at
+    `where` in it), its Message Index records and its Chunk Index, the chunk to be written at
+    byte `position` of the file."""
+    begin, end = (int(stamps.min()), int(stamps.max())) if len(stamps) else (0, 0)
+    chunk = _record(
+        CHUNK,
+        struct.pack("<QQQI", begin, end, len(raw), zlib.crc32(raw))
+        + _string("zstd")
+        + struct.pack("<Q", len(compressed))
+        + compressed,
+    )
+    indexes, index_offsets = [], []
+    index_position = position + len(chunk)
+    for channel_id in np.flatnonzero(np.bincount(ids)).tolist():  # (no np.unique: it
+        # imports numpy.ma, which `fcctl simulate` does without)
+        mine = ids == channel_id
+        pairs = np.empty((int(mine.sum()), 2), dtype="<u8")
+        pairs[:, 0], pairs[:, 1] = stamps[mine], where[mine]
+        entries = pairs.tobytes()
+        index = _record(MESSAGE_INDEX, struct.pack("<HI", channel_id, len(entries)) + entries)
+        index_offsets.append(struct.pack("<HQ", channel_id, index_position))
+        index_position += len(index)
+        indexes.append(index)
+    offsets = b"".join(index_offsets)
+    chunk_index = _record(
+        CHUNK_INDEX,
+        struct.pack("<QQQQ", begin, end, position, len(chunk))
+        + _u32(len(offsets))
+        + offsets
+        + struct.pack("<Q", index_position - position - len(chunk))
+        + _string("zstd")
+        + struct.pack("<QQ", len(compressed), len(raw)),
+    )
+    return chunk, indexes, chunk_index
 
 
 class _Output:

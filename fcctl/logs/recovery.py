@@ -12,9 +12,9 @@ each) one after the other, so every chunk before the cut is whole.
 ``mcap``'s stream reader (`NonSeekingReader`, which stops at the first incomplete record) and
 writes what they hold as an ordinary bag: the same connections, QoS and message definitions
 `write_stage` gives, stage, status and message in its custom_data, and messages up to the last
-instant every topic was complete at (the writer sorts all messages by time, so only the last
-instant before the cut can be partial, and it is dropped). `fcctl.logs.read_stage`, rosbags
-and ``mcap`` read the result as they read any stage log.
+instant every topic was complete at (the writer cuts the messages, sorted by time, into
+chunks, so only the last instant of the last whole chunk can be partial, and it is dropped).
+`fcctl.logs.read_stage`, rosbags and ``mcap`` read the result as they read any stage log.
 """
 
 from __future__ import annotations
@@ -160,10 +160,11 @@ def recover_bag(
     read = read_partial(partial.mcap)
     messages = read.messages
     if read.stopped is not None and messages:  # the last instant may lack some topics
-        cut = messages[-1][1]
+        cut = max(stamp for _, stamp, _ in messages)  # (a chunk's records: channel by channel)
         messages = [m for m in messages if m[1] < cut]
     if not messages:
         return RecoveredLog(None, {}, None, read.stopped)
+    last = max(stamp for _, stamp, _ in messages)
     store = typestore()
     joint_names: list[str] = []
     counts = {topic: 0 for topic, _ in read.channels.values()}
@@ -184,7 +185,7 @@ def recover_bag(
             ) from None
     with staged_bag(directory, name) as bag:
         write_bag(bag, _topics(read.channels, messages), custom)
-    return RecoveredLog(directory / name, counts, messages[-1][1] / 1e9, read.stopped)
+    return RecoveredLog(directory / name, counts, last / 1e9, read.stopped)
 
 
 def _topics(

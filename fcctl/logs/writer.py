@@ -2,7 +2,7 @@
 
 `write_stage` checks the record against the signal table, encodes every topic in bulk with its
 `CdrLayout` (`fcctl.logs.topics`) and writes the bag in bulk too: the MCAP file with its
-messages in global time order and zstd-compressed chunks (`fcctl.logs.mcap_file`), and the
+messages sorted by time into zstd-compressed chunks (`fcctl.logs.mcap_file`), and the
 metadata.yaml rosbags' `Writer` would write for it (`fcctl.logs.mcap_metadata`). Timestamps are
 simulation time in ns, and every message's header stamp equals its log time.
 
@@ -235,7 +235,8 @@ def _encode_scene(
 
 def write_bag(bag: Path, encoded: Sequence[_EncodedTopic], custom_data: dict[str, str]) -> None:
     """Write the bag directory `bag` (which must not exist): its MCAP file, every message in
-    global time order (equal stamps in topic order), then metadata.yaml.
+    time order (equal stamps in topic order; a chunk's records channel by channel), then
+    metadata.yaml.
 
     Raises:
         OSError: `bag` exists or cannot be written.

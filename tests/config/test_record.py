@@ -119,14 +119,16 @@ def _stage_peak(config) -> tuple[int, int]:
 
 @pytest.mark.parametrize("name", ["paper/point_surface.yaml", "section2/conveyor.yaml"])
 def test_the_estimate_follows_what_a_stage_takes_per_second(name: str) -> None:
-    """Run and log a stage of 2 s and of 6 s: what the longer one takes more, per byte of
+    """Run and log a stage of 6 s and of 12 s: what the longer one takes more, per byte of
     record more, is at most what the estimate counts per byte of record (`WRITE_FACTOR`),
-    and at least half of it. The fixed cost (the arm model, the message types) is left out:
-    it does not grow with the run."""
-    short = load_experiment(shipped_configs() / name, ["task.duration=2.0"]).config
-    long = load_experiment(shipped_configs() / name, ["task.duration=6.0"]).config
-    (record_2, peak_2), (record_6, peak_6) = _stage_peak(short), _stage_peak(long)
-    estimated = record_size(long, 6)
-    assert record_6 == pytest.approx(estimated.record_bytes, rel=0.02)
-    measured = (peak_6 - peak_2) / (record_6 - record_2)
+    and at least half of it. The fixed cost is left out: the arm model, the message types,
+    and the log's chunks in flight (the writer compresses one per core and holds one more,
+    whatever the length; a stage of 2 s has fewer chunks than that, so it would not reach
+    this cost and the difference would count it as growth). It does not grow with the run."""
+    short = load_experiment(shipped_configs() / name, ["task.duration=6.0"]).config
+    long = load_experiment(shipped_configs() / name, ["task.duration=12.0"]).config
+    (record_short, peak_short), (record_long, peak_long) = _stage_peak(short), _stage_peak(long)
+    estimated = record_size(long, 6)  # six joints
+    assert record_long == pytest.approx(estimated.record_bytes, rel=0.02)
+    measured = (peak_long - peak_short) / (record_long - record_short)
     assert measured <= WRITE_FACTOR <= 2 * measured, measured

@@ -7,6 +7,7 @@ import json
 import os
 import subprocess
 import sys
+from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
@@ -129,13 +130,50 @@ def test_stamps_are_simulation_time_rounded_to_the_nearest_ns(tmp_path: Path) ->
     assert read_topic(bag, "/joint_states")[0].tolist() == [1, 1_500_000, 2_147_483_646_500_000_000]
 
 
-def test_messages_are_in_global_time_order(record: StageRecord, tmp_path: Path) -> None:
+def test_chunks_are_slices_of_time_with_their_records_channel_by_channel(
+    tmp_path: Path,
+) -> None:
+    """The layout the writer promises (fcctl.logs.mcap_file): the messages sorted by time, equal
+    times in channel order, cut into chunks; in a chunk, channel after channel, each channel's
+    records in time order. Read in log-time order, that is the global time order again."""
+    record = random_record(seed=2, n_c=600, n_p=6000)  # several chunks
     bag = write_stage(record, tmp_path, "s")
     with (bag / "s.mcap").open("rb") as stream:
-        log_times = [
-            m.log_time for _, _, m in make_reader(stream).iter_messages(log_time_order=False)
-        ]
-    assert log_times == sorted(log_times)
+        reader = make_reader(stream)
+        summary = reader.get_summary()
+        assert summary is not None
+        in_file = [(c.id, m.log_time) for _, c, m in reader.iter_messages(log_time_order=False)]
+        in_time = [(c.id, m.log_time) for _, c, m in reader.iter_messages(log_time_order=True)]
+    assert in_time == sorted(in_file, key=lambda m: (m[1], m[0]))  # ties in channel order
+    chunks = summary.chunk_indexes
+    assert len(chunks) >= 3
+    seen = 0
+    for before, after in pairwise(chunks):
+        assert before.message_end_time <= after.message_start_time  # slices of time
+    for chunk in chunks:
+        count = sum(1 for _ in chunk.message_index_offsets)  # channels in the chunk
+        mine = in_file[seen : seen + sum(_chunk_counts(bag, chunk).values())]
+        seen += len(mine)
+        ids = [i for i, _ in mine]
+        assert ids == sorted(ids) and len(set(ids)) == count  # channel by channel
+        for channel in set(ids):
+            times = [t for i, t in mine if i == channel]
+            assert times == sorted(times)
+            assert min(times) >= chunk.message_start_time
+            assert max(times) <= chunk.message_end_time
+    assert seen == len(in_file)
+    # the file is no longer in time order as a whole: the layout is what the test checks
+    assert [t for _, t in in_file] != sorted(t for _, t in in_file)
+
+
+def _chunk_counts(bag: Path, chunk: Any) -> dict[int, int]:
+    """Messages per channel in a chunk, from its message index records."""
+    counts = {}
+    with (bag / "s.mcap").open("rb") as stream:
+        for channel_id, offset in chunk.message_index_offsets.items():
+            stream.seek(offset + 1 + 8 + 2)
+            counts[channel_id] = int.from_bytes(stream.read(4), "little") // 16
+    return counts
 
 
 def test_custom_data_holds_stage_status_message_and_decimation(
