@@ -371,8 +371,8 @@ def _threads(chunks: int) -> int:
 
 def _compressed(raws: Sequence[memoryview]) -> Iterator[bytes]:
     """The chunks `raws` compressed, in order, each as soon as it and those before it are
-    done: `_threads` of them compressing at a time, and no more than that many waiting to be
-    written (a stage's compressed chunks are not all held at once)."""
+    done: `_threads` of them compressing at a time, and at most one more submitted (a stage's
+    compressed chunks are not all held at once; the threads are gone when it returns)."""
     threads = _threads(len(raws))
     with ThreadPoolExecutor(max_workers=threads) as pool:
         pending: deque[Future[bytes]] = deque()
