@@ -37,8 +37,10 @@ from tests.conftest import REPO
 
 SUBPROTOCOL = "foxglove.sdk.v1"
 STAGES = ["none", "4.2", "4.3", "4.4"]
-#: Short stages at 5x real time: 0.3 s of pacing each; the loop runs ~10x faster than that.
-DURATION, SPEED = 1.5, 5.0
+#: Short stages at 2.5x real time: 0.6 s of pacing each; the loop runs ~20x faster than that.
+#: (At 5x, 0.3 s a stage, one stall of the server of 0.2 s at the start of a stage, seen once
+#: in a clean-clone CI run, left too little of the stage paced for the wall-clock check.)
+DURATION, SPEED = 1.5, 2.5
 #: The run both the live and the plain process simulate.
 RUN = ("simulate", "--stage", "all", "--set", f"task.duration={DURATION}")
 #: Longest wait for any one thing the server should do [s] (a loaded machine is slow).
@@ -286,8 +288,8 @@ def test_the_messages_come_at_real_time_times_the_speed(live_run: LiveRun) -> No
     """Pacing: per stage, the wall time over which the messages arrive is at least half the
     simulated time they span divided by the speed. Receipt can only be later than sending,
     so this fails spuriously only if the stage's first message is held up on the way by more
-    than ~0.15 s while its last is not; unpaced, the stage would arrive in a burst well under
-    that (the loop runs ~10x faster than 5x real time). That the server is never ahead of
+    than ~0.3 s while its last is not; unpaced, the stage would arrive in a burst well under
+    that (the loop runs ~20x faster than 2.5x real time). That the server is never ahead of
     real time x speed by more than a batch is checked exactly, with a clock the test
     controls (`test_the_pacer_is_never_ahead_and_at_most_a_batch_late`)."""
     for session, stage in enumerate(STAGES):
