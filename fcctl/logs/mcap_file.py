@@ -12,7 +12,7 @@ compressed with zstd, on a thread per core (zstd lets go of the GIL).
 
 Why a chunk holds its records channel by channel: the spec leaves the order of the records
 in a chunk free (readers order the messages by their log times, through the message indexes
-or by sorting a chunk's records), and zstd finds much more of the repetition of one channel's
+or by sorting a chunk's records), and zstd finds more of the repetition of one channel's
 records (one layout, the same header and constants, row after row) when they follow each
 other than when all channels are interleaved by time. Measured on stage ``none`` of the
 shipped experiment (12 s, 43 202 messages): at zstd level 9 the chunks grouped this way are
