@@ -20,7 +20,6 @@ cycle its duration and lateness (/fcctl/drive/controller), summarised in summary
 from __future__ import annotations
 
 import multiprocessing
-import shutil
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -30,7 +29,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from fcctl.config import LoadedExperiment, resolved_yaml
+from fcctl.config import LoadedExperiment
 from fcctl.config.models import ExperimentConfig
 from fcctl.config.record import record_groups
 from fcctl.control.controller import ForceController
@@ -58,29 +57,18 @@ from fcctl.experiment.answerer import (
     row_reading,
     segment_layout,
 )
-from fcctl.experiment.names import CONFIG, SUMMARY
 from fcctl.experiment.replay import ReplaySensor
-from fcctl.experiment.run_dir import (
-    RunResult,
-    judge_stage,
-    prepare_directory,
-    save_summary,
-    stage_config,
-    summary_head,
-    write_json,
-    write_log,
-)
+from fcctl.experiment.run_dir import RunResult, judge_stage, run_stages, stage_config
 from fcctl.experiment.runner import InterfaceCounts, StageOutcome, check_decision
 from fcctl.experiment.virtual_sensor import VirtualSensor
 from fcctl.experiment.world import start_joints
-from fcctl.files import holding, write_atomic
 from fcctl.model.arm import ArmKinematics, MountGeometry, load_arm
 from fcctl.plant.multibody import sensor_stiffness
 from fcctl.ports import RobotState, SensorReading
 from fcctl.pose_rows import poses_from_deflections
 from fcctl.signals import StageRecord
 from fcctl.spatial import pose7, se3_from_config
-from fcctl.status import COMPLETE, FAILED, INTERRUPTED
+from fcctl.status import FAILED, INTERRUPTED
 
 #: How far the robot may stand from the config's start pose when the drive begins [m, rad]:
 #: the controller's reference starts there, and the supervisor's deviation limit counts from
@@ -217,38 +205,20 @@ def _drive(
 ) -> RunResult:
     port = _open_sensor(config, sensor_url)
     netft = port if isinstance(port, NetFtSensor) else None
+    # summary.json's `drive` block: what was driven, then how the drive went (the stage
+    # fills it in before the summary is saved after it)
+    facts: dict[str, Any] = {"robot": robot.text, "sensor": sensor_url.text}
+
+    def measure(cfg: ExperimentConfig) -> tuple[StageOutcome, dict[str, Any]]:
+        outcome, metrics, run_facts = _run(
+            config, cell, endpoint, robot, port, netft, should_stop, say
+        )
+        facts.update(run_facts)
+        return outcome, metrics
+
     try:
-        created = prepare_directory(out, overwrite)
-        summary = summary_head(loaded, [config.controller.stage])
-        summary["drive"] = {"robot": robot.text, "sensor": sensor_url.text}
-        result = RunResult(out, summary)
-        with holding(out):
-            try:
-                write_atomic(out / CONFIG, resolved_yaml(config))
-                write_json(out / SUMMARY, summary)
-            except OSError as exc:
-                if created:
-                    shutil.rmtree(out, ignore_errors=True)
-                raise ConfigError.single(
-                    str(out), f"cannot write the run directory: {exc}", path="--out"
-                ) from None
-            outcome, metrics = _run(config, cell, endpoint, robot, port, netft, should_stop, say)
-            result.outcomes[config.controller.stage] = outcome
-            metrics["log"] = write_log(outcome, metrics, out, config)
-            summary["stages"][config.controller.stage] = metrics
-            summary["drive"].update(metrics.pop("drive_summary", {}))
-            if outcome.error is not None:
-                result.error = outcome.error
-                summary["status"] = outcome.record.status
-                summary["error"] = str(outcome.error)
-            else:
-                summary["status"] = COMPLETE
-            problem = save_summary(out, summary)
-            if problem is not None and result.error is None:
-                result.error = SimulationError(
-                    f"cannot be written: {problem}", time=0.0, quantity=SUMMARY
-                )
-        return result
+        return run_stages(loaded, out, [config.controller.stage], measure,
+                          overwrite=overwrite, head={"drive": facts})  # fmt: skip
     finally:
         if netft is not None:
             netft.close()
@@ -292,8 +262,9 @@ def _run(
     netft: NetFtSensor | None,
     should_stop: Callable[[], str | None] | None,
     say: Callable[[str], None],
-) -> tuple[StageOutcome, dict[str, Any]]:
-    """The stage: the answering process started, the controller's loop, the record."""
+) -> tuple[StageOutcome, dict[str, Any], dict[str, Any]]:
+    """The stage: the answering process started, the controller's loop, the record; its
+    outcome, metrics and the drive's facts for summary.json's `drive` block (`_finish`)."""
     n = len(cell.joint_names)
     period = config.interface.period
     n_cycles = round(config.task.duration / period)
@@ -350,7 +321,7 @@ def _control(
     n_cycles: int,
     should_stop: Callable[[], str | None] | None,
     say: Callable[[str], None],
-) -> tuple[StageOutcome, dict[str, Any]]:
+) -> tuple[StageOutcome, dict[str, Any], dict[str, Any]]:
     period = config.interface.period
     stage = config.controller.stage
     groups = (record_groups(config) & {"impedance"}) | {"drive"}
@@ -377,7 +348,9 @@ def _control(
             break
         time.sleep(0.001)
 
-    def abort(error: SimulationError | RunInterrupted) -> tuple[StageOutcome, dict[str, Any]]:
+    def abort(
+        error: SimulationError | RunInterrupted,
+    ) -> tuple[StageOutcome, dict[str, Any], dict[str, Any]]:
         """End before the first cycle: the answering process stopped, nothing recorded."""
         stop.set()
         report = _results(receiver, process)
@@ -515,8 +488,9 @@ def _finish(
     n_c: int,
     report: dict[str, Any],
     error: SimulationError | RunInterrupted | None,
-) -> tuple[StageOutcome, dict[str, Any]]:
-    """The record's robot rows from the answering process's, the metrics and the timing."""
+) -> tuple[StageOutcome, dict[str, Any], dict[str, Any]]:
+    """The record's robot rows from the answering process's, the metrics and the timing, and
+    the drive's facts: real-time priority, how the answering process ended, the robot cycle."""
     rows = report.get("rows")
     n_p = 0
     if rows is not None:
@@ -548,14 +522,13 @@ def _finish(
     def drive_metrics(outcome: StageOutcome, config: ExperimentConfig) -> dict[str, Any]:
         return {"drive": timing} if violation is None else {"drive": timing, "violation": violation}
 
-    metrics = judge_stage(outcome, config, drive_metrics)
-    metrics["drive_summary"] = {
+    facts = {
         "realtime": report.get("realtime") is None,
         "realtime_refused": report.get("realtime"),
         "ended": report.get("ended"),
         "robot_cycle_ms": timing.get("robot_cycle_ms"),
     }
-    return outcome, metrics
+    return outcome, judge_stage(outcome, config, drive_metrics), facts
 
 
 def _robot_rows(rec: StageRecord, rows: dict[str, np.ndarray], n_p: int, cell: Cell) -> None:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import shutil
 import statistics
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
@@ -273,14 +273,48 @@ def simulate(
     on_progress: StageProgress | None = None,
     observe: ObserverFactory | None = None,
 ) -> RunResult:
-    """Run the given compensation stages of an experiment into the run directory `out`.
+    """Run the given compensation stages of an experiment into the run directory `out`
+    (`run_stages`, each stage simulated by `measure_stage`).
+
+    `on_progress(stage, simulated_s, duration_s)` is called as each stage goes on (see
+    `run_stage`); `observe(stage_config)` gives each stage an observer of its record as it
+    is recorded (`StageObserver`; `fcctl simulate --live`).
+
+    Raises:
+        ConfigError: as `run_stages`.
+    """
+
+    def measure(cfg: ExperimentConfig) -> tuple[StageOutcome, dict[str, Any]]:
+        stage = cfg.controller.stage
+        return measure_stage(
+            cfg,
+            should_stop=should_stop,
+            on_progress=None if on_progress is None else partial(on_progress, stage),
+            observer=None if observe is None else observe(cfg),
+        )
+
+    return run_stages(loaded, out, stages, measure, overwrite=overwrite, write_logs=write_logs)
+
+
+def run_stages(
+    loaded: LoadedExperiment,
+    out: Path,
+    stages: Sequence[str],
+    measure: Callable[[ExperimentConfig], tuple[StageOutcome, dict[str, Any]]],
+    *,
+    overwrite: bool = False,
+    write_logs: bool = True,
+    head: Mapping[str, Any] | None = None,
+) -> RunResult:
+    """The run directory `out` of the given stages: config.yaml, summary.json (begun with
+    `summary_head` and `head`'s entries), and per stage what `measure(stage config)` gives
+    (`fcctl simulate`'s simulation, `fcctl drive`'s robot) and its log.
 
     Stops at the first stage that fails or is interrupted; that stage's log is written under
     a marked name and the summary says how the run ended. A log that cannot be written fails
     its stage (`log` null, `log_error` why), a summary that cannot be written fails the run.
-    `on_progress(stage, simulated_s, duration_s)` is called as each stage goes on (see
-    `run_stage`); `observe(stage_config)` gives each stage an observer of its record as it
-    is recorded (`StageObserver`; `fcctl simulate --live`).
+    The summary is saved after each stage: what `measure` put into `head`'s entries by then
+    is in it.
 
     Raises:
         ConfigError: bad output directory, one that cannot be written to before anything ran,
@@ -290,6 +324,7 @@ def simulate(
     config = loaded.config
     created = prepare_directory(out, overwrite)
     summary = summary_head(loaded, stages)
+    summary.update(head or {})
     result = RunResult(out, summary)
     with holding(out):  # while held, another command sees the run is in progress
         try:
@@ -302,12 +337,7 @@ def simulate(
                 ) from None
             for stage in stages:
                 cfg = stage_config(config, stage)
-                outcome, metrics = measure_stage(
-                    cfg,
-                    should_stop=should_stop,
-                    on_progress=None if on_progress is None else partial(on_progress, stage),
-                    observer=None if observe is None else observe(cfg),
-                )
+                outcome, metrics = measure(cfg)
                 metrics["log"] = write_log(outcome, metrics, out, cfg) if write_logs else None
                 summary["stages"][stage] = metrics
                 result.outcomes[stage] = outcome

@@ -44,6 +44,13 @@ def test_rsi_at_12_ms_holds_the_force_and_logs_the_measured_state(tmp_path: Path
     assert abs(held_force(run, "4.3") - DESIRED) < 0.05 * DESIRED
     timing = metrics["drive"]
     assert timing["robot_cycle_ms"] == 12.0
+    # The run's drive block: what was driven, and how it went (saved after the stage).
+    facts = run.summary["drive"]
+    assert facts["robot"].startswith("rsi://127.0.0.1:") and facts["sensor"].startswith(
+        "ati-netft://127.0.0.1:"
+    )
+    assert facts["robot_cycle_ms"] == 12.0 and facts["ended"] is None
+    assert facts["realtime"] == (facts["realtime_refused"] is None)
     # Every packet the robot sent was answered or counted: robot-sim ran its cycles and took
     # every answer that came; none carried a stale IPOC.
     assert run.robot is not None
