@@ -25,3 +25,9 @@ def parse_address(text: str, option: str, *, any_port: bool = True) -> tuple[str
             text, f"expected HOST:PORT, e.g. 127.0.0.1:8765 (a port in {ports})", path=option
         )
     return host, int(port)
+
+
+def join_address(host: str, port: int) -> str:
+    """HOST:PORT, an IPv6 host in brackets ([::1]:8765): the reverse of `parse_address`, as
+    messages and URLs name an address."""
+    return f"[{host}]:{port}" if ":" in host else f"{host}:{port}"

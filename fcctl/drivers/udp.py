@@ -22,6 +22,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Generic, TypeVar
 
+from fcctl.addresses import join_address
 from fcctl.errors import ConfigError, FcctlError
 
 T = TypeVar("T")
@@ -71,7 +72,7 @@ class Received(Generic[T]):
 
 def url_address(host: str, port: int) -> str:
     """`udp://host:port`, with an IPv6 host in brackets: how messages name an address."""
-    return f"udp://[{host}]:{port}" if ":" in host else f"udp://{host}:{port}"
+    return f"udp://{join_address(host, port)}"
 
 
 def resolve(host: str, port: int) -> tuple[socket.AddressFamily, Address]:

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Literal
 from urllib.parse import urlsplit
 
+from fcctl.addresses import join_address
 from fcctl.drivers.netft import RDT_PORT
 from fcctl.errors import ConfigError
 
@@ -36,8 +37,7 @@ class RobotUrl:
     @property
     def text(self) -> str:
         """The URL, as the user gives it (an IPv6 host in brackets)."""
-        host = f"[{self.host}]" if ":" in self.host else self.host
-        return f"{self.protocol}://{host}:{self.port}"
+        return f"{self.protocol}://{join_address(self.host, self.port)}"
 
 
 @dataclass(frozen=True)
@@ -53,8 +53,8 @@ class SensorUrl:
     def text(self) -> str:
         """The URL, as the user gives it."""
         if self.kind == "ati-netft":
-            host = f"[{self.host}]" if self.host and ":" in self.host else self.host
-            return f"ati-netft://{host}:{self.port}"
+            assert self.host is not None and self.port is not None
+            return f"ati-netft://{join_address(self.host, self.port)}"
         return "virtual" if self.kind == "virtual" else f"replay:{self.stage_log}"
 
 

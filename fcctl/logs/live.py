@@ -189,8 +189,7 @@ class LiveServer:
     @property
     def url(self) -> str:
         """The WebSocket URL clients connect to."""
-        host = f"[{self.host}]" if ":" in self.host else self.host
-        return f"ws://{host}:{self.port}"
+        return f"ws://{addresses.join_address(self.host, self.port)}"
 
     def begin_stage(self, label: str, topics: Sequence[tuple[str, str]]) -> None:
         """Start serving a stage with these (topic, msgtype): from the second stage on, a new

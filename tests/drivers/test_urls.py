@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from fcctl.addresses import join_address, parse_address
 from fcctl.drivers.urls import RobotUrl, SensorUrl, parse_robot_url, parse_sensor_url
 from fcctl.errors import ConfigError
 
@@ -71,3 +72,21 @@ def test_sensor_urls(text: str, expected: SensorUrl) -> None:
 def test_a_sensor_of_another_form_is_refused(text: str, message: str) -> None:
     with pytest.raises(ConfigError, match=message):
         parse_sensor_url(text)
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["rsi://0.0.0.0:49152", "egm://[::1]:6510", "ati-netft://192.168.1.1:49152",
+     "ati-netft://[fe80::1]:49152", "virtual", "replay:runs/x/4.3"],
+)  # fmt: skip
+def test_a_url_says_itself_as_the_user_gave_it(text: str) -> None:
+    parsed = parse_robot_url(text) if "://" in text and "netft" not in text else None
+    url = parsed if parsed is not None else parse_sensor_url(text)
+    assert url.text == text
+
+
+@pytest.mark.parametrize(("host", "port"), [("127.0.0.1", 8765), ("::1", 0), ("cell.local", 1)])
+def test_join_address_is_the_reverse_of_parse_address(host: str, port: int) -> None:
+    joined = join_address(host, port)
+    assert parse_address(joined, "--x") == (host, port)
+    assert ("[" in joined) == (":" in host)
