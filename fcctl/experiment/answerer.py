@@ -244,6 +244,7 @@ class Rows:
 
     def __init__(self, count: int, joints: int) -> None:
         self.n = 0
+        self.not_kept = 0  # answered packets beyond the capacity: counted, not recorded
         self.arrival = np.zeros(count)
         self.latency = np.zeros(count)
         self.execution = np.zeros(count)
@@ -265,7 +266,8 @@ class Rows:
     ) -> None:
         i = self.n
         if i >= len(self.arrival):
-            return  # beyond the reserve (a robot faster than its protocol allows): not kept
+            self.not_kept += 1  # beyond the reserve (a robot faster than its protocol allows)
+            return
         self.arrival[i], self.latency[i], self.execution[i] = arrival, latency, execution
         self.state[i] = COMMAND_CODES[state]
         self.measured[i], self.commanded[i] = measured, commanded
@@ -479,6 +481,7 @@ def _loop(setup: AnswererSetup) -> dict[str, Any]:
         "start": start,
         "robot_cycle": robot_cycle,
         "rows": rows.arrays(),
+        "not_recorded": rows.not_kept,
         "lost": lost,
         "superseded": superseded,
         "withheld": withheld,

@@ -586,6 +586,8 @@ def drive_timing(
     return {
         "robot_cycle_ms": None if cycle is None else cycle * 1e3,
         "packets_answered": answered,
+        # Answered beyond the record's capacity (`packet_capacity`): missing from the log.
+        "packets_not_recorded": int(report.get("not_recorded", 0)),
         "answer_latency_ms": _percentiles(latency),
         "answers_late": late,
         # A packet superseded before it was answered missed its cycle as well.
